@@ -20,9 +20,10 @@ ALLOWED = {
     "studies": {"errors", "progress", "blas_threads", "multibody", "musculoskeletal", "optimization", "analyses",
                 "io"},
     "viewer": {"errors", "progress", "multibody", "io"},
+    "inspection": {"errors", "progress", "blas_threads", "multibody", "musculoskeletal", "io", "studies", "viewer"},
     "notebook": {"errors", "progress", "blas_threads", "multibody", "musculoskeletal", "optimization", "analyses",
-                 "io", "studies", "viewer"},
-    "cli": {"errors", "progress", "io", "studies", "viewer"},
+                 "io", "studies", "viewer", "inspection"},
+    "cli": {"errors", "progress", "io", "studies", "viewer", "inspection"},
     "__main__": {"cli"},
     "__init__": set(),
 }
