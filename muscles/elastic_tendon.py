@@ -1,0 +1,237 @@
+"""The elastic tendon of OpenSim's Thelen2003Muscle: its curve and energy, the fiber equilibrium, the fiber velocity.
+
+The rigid tendon of :mod:`muscles.hill` and :meth:`muscles.thelen2003.Thelen2003Arrays.fiber_length` fixes the
+tendon at its slack length. Here the tendon stretches: the fiber length ``L`` [m] is a state, the tendon takes the
+rest of the musculotendon (MTU) length ``l_MT`` [m], and the tendon force balances the fiber force along the tendon
+(Thelen 2003, J Biomech Eng 125:70–77, as OpenSim 4.6's ``Thelen2003Muscle`` implements it, with its fixed-width
+pennation model):
+
+    tendon length        l_T = l_MT − L cos α,     sin α = h/L,  h = L0 sin α0,    strain ε = l_T/l_Ts − 1
+    equilibrium          F0 f_T(ε) = (a f_L(L/L0) f_V + f_PE(L/L0)) F0 cos α                         (1)
+
+Tendon force–strain (Thelen Eq. 1; :func:`muscles.thelen2003.tendon_force_strain`), with k_toe = 3, F_toe = 0.33,
+ε0 = FmaxTendonStrain, ``ε_toe = 99 ε0 e³/(166 e³ − 67)`` and ``k_lin = 0.67/(ε0 − ε_toe)``:
+
+    f_T(ε) = 0                                                    ε ≤ 0
+           = F_toe (exp(k_toe ε/ε_toe) − 1)/(exp(k_toe) − 1)      0 < ε ≤ ε_toe        (the toe)
+           = F_toe + k_lin (ε − ε_toe)                            ε > ε_toe            (linear)
+
+Value and slope agree at the knee ε_toe (that is what fixes ε_toe and k_lin) and f_T(ε0) = 1.
+Its stiffness ``df_T/dε`` is :func:`tendon_stiffness_strain`, its stored energy ``∫₀^ε f_T`` is
+:func:`tendon_energy_strain` (normalised; times F0·l_Ts [N·m] it is OpenSim's ``calcfsefisoPE`` [J]).
+
+- Static equilibrium (f_V = 1, what OpenSim's ``equilibrateMuscles`` solves at zero speeds): (1) solved for L by
+  a bracketing root finder (:func:`equilibrium_fiber_length`).
+- Fiber velocity: (1) solved for f_V at the state L, then Thelen's inverse force–velocity curve (Eq. 6–7 with
+  OpenSim's linear extensions, :func:`muscles.thelen2003.velocity_of_force`) gives ``dL/dt``
+  (:func:`fiber_velocity`): the state derivative of a forward simulation.
+- :func:`muscle_analysis`: what OpenSim's MuscleAnalysis reports, per frame and muscle.
+
+Everything is numpy/scipy and broadcasts ``(..., n_muscles)`` states against the ``(n_muscles,)`` parameters of a
+:class:`muscles.thelen2003.Thelen2003Arrays` (whose ``tendon_length`` is the tendon slack length l_Ts).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import elementwise
+
+from muscles.arguments import positive
+from muscles.thelen2003 import (
+    TOE_FORCE,
+    TOE_SHAPE,
+    Thelen2003Arrays,
+    active_force_length,
+    minimum_fiber_length,
+    passive_force_length,
+    pennation_angle,
+    tendon_force_strain,
+    toe_strain,
+)
+from muscles.thelen2003 import fiber_length as rigid_tendon_fiber_length
+
+# --------------------------------------------------------------------------- the tendon curve
+
+
+def linear_stiffness(FmaxTendonStrain):
+    """k_lin = (1 − F_toe)/(ε0 − ε_toe) [-]: the slope df_T/dε of the linear region (F0 per unit strain)."""
+    return (1.0 - TOE_FORCE) / (np.asarray(FmaxTendonStrain, dtype=float) - toe_strain(FmaxTendonStrain))
+
+
+def tendon_stiffness_strain(strain, FmaxTendonStrain):
+    """df_T/dε [-] (F0 per unit strain): 0 for ε ≤ 0, ``F_toe k_toe/(ε_toe (e^{k_toe} − 1))·exp(k_toe ε/ε_toe)``
+    in the toe, k_lin beyond ε_toe (continuous: the toe's slope at ε_toe is k_lin)."""
+    eps = np.asarray(strain, dtype=float)
+    e_toe = toe_strain(FmaxTendonStrain)
+    toe = TOE_FORCE * TOE_SHAPE / (e_toe * math.expm1(TOE_SHAPE)) * np.exp(TOE_SHAPE * np.minimum(eps, e_toe) / e_toe)
+    return np.where(eps > e_toe, linear_stiffness(FmaxTendonStrain) * np.ones_like(eps), np.where(eps > 0.0, toe, 0.0))
+
+
+def tendon_energy_strain(strain, FmaxTendonStrain):
+    """∫₀^ε f_T(e) de [-] (F0·l_Ts per unit), the energy stored in the tendon, in closed form:
+
+        0                                                          ε ≤ 0
+        F_toe/(e^{k_toe} − 1)·(ε_toe/k_toe (exp(k_toe ε/ε_toe) − 1) − ε)   0 < ε ≤ ε_toe
+        E_toe + F_toe (ε − ε_toe) + k_lin (ε − ε_toe)²/2           ε > ε_toe, E_toe the toe's energy at ε_toe
+    """
+    eps = np.asarray(strain, dtype=float)
+    e_toe = toe_strain(FmaxTendonStrain)
+    scale = TOE_FORCE / math.expm1(TOE_SHAPE)
+
+    def toe(e):
+        return scale * (e_toe / TOE_SHAPE * np.expm1(TOE_SHAPE * e / e_toe) - e)
+
+    beyond = np.maximum(eps - e_toe, 0.0)
+    linear = toe(e_toe) + TOE_FORCE * beyond + 0.5 * linear_stiffness(FmaxTendonStrain) * beyond * beyond
+    return np.where(eps > e_toe, linear, toe(np.clip(eps, 0.0, e_toe)))
+
+
+@dataclass(frozen=True)
+class ThelenTendon:
+    """One Thelen2003 tendon in SI units.
+
+    Attributes:
+        max_isometric_force: F0, the muscle's maximum isometric force, the tendon's force at strain ε0 [N], > 0;
+            required.
+        tendon_slack_length: l_Ts, the length at which the tendon starts to carry force [m], > 0; required.
+        FmaxTendonStrain: ε0, the tendon strain at F0 [-], > 0; default 0.04, OpenSim 4.6's default (Thelen 2003
+            gives 0.033 for young adults, 0.05 for older ones; gait2392 and arm26 use 0.033).
+    """
+
+    max_isometric_force: float
+    tendon_slack_length: float
+    FmaxTendonStrain: float = 0.04
+
+    def __post_init__(self):
+        f = "ThelenTendon"
+        positive(f, "max_isometric_force", self.max_isometric_force, "[N]")
+        positive(f, "tendon_slack_length", self.tendon_slack_length, "[m]")
+        positive(f, "FmaxTendonStrain", self.FmaxTendonStrain, "[-]")
+
+    def strain(self, length):
+        """ε = l_T/l_Ts − 1 [-] at tendon lengths ``length`` [m]."""
+        return np.asarray(length, dtype=float) / self.tendon_slack_length - 1.0
+
+    def force(self, length):
+        """F_T = F0 f_T(ε) [N] at tendon lengths [m]."""
+        return self.max_isometric_force * tendon_force_strain(self.strain(length), self.FmaxTendonStrain)
+
+    def stiffness(self, length):
+        """dF_T/dl_T = F0/l_Ts · df_T/dε [N/m] at tendon lengths [m]."""
+        return (self.max_isometric_force / self.tendon_slack_length
+                * tendon_stiffness_strain(self.strain(length), self.FmaxTendonStrain))
+
+    def energy(self, length):
+        """The stored elastic energy ∫ F_T dl_T from l_Ts [J] at tendon lengths [m] (OpenSim's tendon potential
+        energy)."""
+        return (self.max_isometric_force * self.tendon_slack_length
+                * tendon_energy_strain(self.strain(length), self.FmaxTendonStrain))
+
+
+# --------------------------------------------------------------------------- geometry and equilibrium
+
+def tendon_length(muscles: Thelen2003Arrays, fiber_length, mtu_length):
+    """l_T = l_MT − L cos α [m] (fixed-width pennation) at fiber lengths and MTU lengths ``(..., n_muscles)`` [m]."""
+    L = np.asarray(fiber_length, dtype=float)
+    return np.asarray(mtu_length, dtype=float) - L * np.cos(muscles.pennation_angle(L))
+
+
+def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, force_velocity=1.0):
+    """(a f_L f_V + f_PE) F0 cos α − F0 f_T(ε) [N]: the fiber force along the tendon less the tendon force.
+
+    Zero at equilibrium, Eq. (1) of the module; ``activation`` a [-] as given (not clamped), ``force_velocity`` f_V
+    [-] (1: static). Arguments broadcast ``(..., n_muscles)``; fiber lengths at or below L_min give α = α_max.
+    """
+    active = np.asarray(activation, dtype=float) * force_velocity
+    return _residual_of_columns(np.asarray(fiber_length, dtype=float), np.asarray(mtu_length, dtype=float), active,
+                                *(getattr(muscles, name) for name in _RESIDUAL_COLUMNS))
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """The static equilibrium of fibers and tendons, arrays ``(..., n_muscles)``.
+
+    Attributes:
+        fiber_length: L [m], the root of Eq. (1) with f_V = 1, or L_min where ``at_minimum`` is True.
+        at_minimum: True where no equilibrium exists above the minimum fiber length L_min (the fiber pulls harder
+            than the tendon even at L_min, or the MTU is shorter than l_Ts + L_min cos α_max): the fiber is held at
+            L_min, as OpenSim holds it ("fiber at its lower bound").
+    """
+
+    fiber_length: np.ndarray
+    at_minimum: np.ndarray
+
+
+def equilibrium_fiber_length(muscles: Thelen2003Arrays, mtu_length, activation) -> Equilibrium:
+    """The fiber lengths [m] at which the tendons balance the fibers at rest (Eq. (1) with f_V = 1).
+
+    ``mtu_length`` l_MT [m] and ``activation`` a [-] broadcast ``(..., n_muscles)``; a is used as given (OpenSim
+    first clamps it to [minimum_activation, 1]; a = 0 is allowed here). The residual of
+    :func:`equilibrium_residual` is continuous in L on [L_min, L_s], L_s the fiber length with a slack tendon
+    (:func:`muscles.thelen2003.fiber_length`), and is >= 0 at L_s, where the tendon carries nothing. So:
+
+    - residual(L_s) <= 0 (a slack tendon and a fiber without force: a = 0 below L0): L = L_s, the fiber takes the
+      whole length;
+    - residual(L_min) >= 0, or L_s <= L_min: the fiber is held at L_min (``at_minimum``);
+    - otherwise a sign change lies in [L_min, L_s], found by Chandrupatla's bracketing method
+      (:func:`scipy.optimize.elementwise.find_root`) to the float resolution of L; with a stiff tendon the root is
+      where the rigid-tendon fiber length is, with a compliant one the bracket still holds. Where the fiber's
+      force–length slope beats the tendon's (a long compliant tendon near slack, on the descending limb), several
+      roots can exist; the one returned is in the bracket, not necessarily OpenSim's Newton's.
+    """
+    ml, a = np.broadcast_arrays(np.asarray(mtu_length, dtype=float), np.asarray(activation, dtype=float))
+    shape = np.broadcast_shapes(ml.shape, muscles.L0.shape)
+    ml, a = np.broadcast_to(ml, shape), np.broadcast_to(a, shape)
+    shortest = np.broadcast_to(minimum_fiber_length(muscles.L0, muscles.pennation, muscles.maximum_pennation_angle),
+                               shape)
+    slack = rigid_tendon_fiber_length(ml, muscles.tendon_length, muscles.L0, muscles.pennation,
+                                      muscles.maximum_pennation_angle)
+    high = equilibrium_residual(muscles, slack, ml, a)
+    low = equilibrium_residual(muscles, shortest, ml, a)
+    at_minimum = (slack <= shortest) | ((low >= 0.0) & (high > 0.0))
+    bracketed = ~at_minimum & (high > 0.0)
+    L = np.where(at_minimum, shortest, slack)
+    if np.any(bracketed):
+        columns = (ml[bracketed], a[bracketed],
+                   *(np.broadcast_to(getattr(muscles, name), shape)[bracketed] for name in _RESIDUAL_COLUMNS))
+        L = L.copy()
+        L[bracketed] = _root_in_bracket(shortest[bracketed], slack[bracketed], columns)
+    return Equilibrium(fiber_length=L, at_minimum=at_minimum)
+
+
+def _root_in_bracket(low, high, columns):
+    """The root of :func:`_residual_of_columns` in [low, high] (a sign change there): Chandrupatla's method to a
+    bracket 4 ulp wide, then one secant step inside that bracket, keeping whichever of the three has the smaller
+    residual (the secant puts the residual at the float resolution of the tendon force)."""
+    result = elementwise.find_root(_residual_of_columns, (low, high), args=columns,
+                                   tolerances={"xatol": 0.0, "fatol": 0.0})
+    if not np.all(result.success):      # cannot happen on a valid bracket of a finite residual: say so if it does
+        raise ArithmeticError(f"fiber equilibrium: the bracketing root finder stopped with status "
+                              f"{sorted(set(result.status[~result.success].tolist()))}")
+    (xl, xr), (fl, fr) = result.bracket, result.f_bracket
+    with np.errstate(invalid="ignore", divide="ignore"):
+        secant = np.clip(xl - fl * (xr - xl) / (fr - fl), np.minimum(xl, xr), np.maximum(xl, xr))
+    secant = np.where(np.isfinite(secant), secant, xl)
+    candidates = np.stack([xl, xr, secant])
+    residuals = np.abs(np.stack([fl, fr, _residual_of_columns(secant, *columns)]))
+    return np.take_along_axis(candidates, np.argmin(residuals, axis=0)[None], axis=0)[0]
+
+
+_RESIDUAL_COLUMNS = ("F0", "L0", "tendon_length", "pennation", "maximum_pennation_angle", "FmaxTendonStrain",
+                     "FmaxMuscleStrain", "KshapeActive", "KshapePassive")
+
+
+def _residual_of_columns(L, ml, a, F0, L0, tendon_slack, pennation, maximum_pennation, FmaxTendonStrain,
+                         FmaxMuscleStrain, KshapeActive, KshapePassive):
+    """:func:`equilibrium_residual` on per-element columns (``a`` stands for a·f_V): the elementwise form the root
+    finder calls with its still-active elements only."""
+    cos = np.cos(pennation_angle(L, L0, pennation, maximum_pennation))
+    l_norm = L / L0
+    fiber = a * active_force_length(l_norm, KshapeActive) + passive_force_length(l_norm, FmaxMuscleStrain,
+                                                                                 KshapePassive)
+    with np.errstate(over="ignore"):    # the toe's exponential of a strain on the linear branch, then discarded
+        tendon = tendon_force_strain((ml - L * cos) / tendon_slack - 1.0, FmaxTendonStrain)
+    return F0 * (fiber * cos - tendon)

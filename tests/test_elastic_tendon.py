@@ -1,0 +1,176 @@
+"""The elastic tendon of OpenSim's Thelen2003Muscle (muscles/elastic_tendon.py): its curve and energy, the fiber
+equilibrium, the fiber velocity, and OpenSim 4.6 itself on arm26."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad, solve_ivp
+from scipy.optimize import brentq
+
+from muscles import elastic_tendon as et
+from muscles import thelen2003 as th
+from muscles.arguments import ArgumentError
+from muscles.parameters import MuscleParameters
+
+ARM26_CURVES = th.Thelen2003Parameters(FmaxTendonStrain=0.033, FmaxMuscleStrain=0.6, KshapeActive=0.5,
+                                       KshapePassive=4.0, Af=0.3, Flen=1.8, activation_time_constant=0.01,
+                                       deactivation_time_constant=0.04)
+"""The curve parameters every Thelen2003Muscle of robots/arm26/arm26.osim gives."""
+
+ARM26 = [MuscleParameters("TRIlong", 798.52, 0.134, 0.143, 0.20943951, Ldot0=1.34),
+         MuscleParameters("TRIlat", 624.3, 0.1138, 0.098, 0.15707963, Ldot0=1.138),
+         MuscleParameters("TRImed", 624.3, 0.1138, 0.0908, 0.15707963, Ldot0=1.138),
+         MuscleParameters("BIClong", 624.3, 0.1157, 0.2723, 0.0, Ldot0=1.157),
+         MuscleParameters("BICshort", 435.56, 0.1321, 0.1923, 0.0, Ldot0=1.321),
+         MuscleParameters("BRA", 987.26, 0.0858, 0.0535, 0.0, Ldot0=0.858)]
+"""arm26's six muscles (F0 [N], L0 [m], l_Ts [m], α0 [rad], V_max = 10 L0/s)."""
+
+EXTREMES = [MuscleParameters("stiff", 1000.0, 0.1, 0.005, 0.0, Ldot0=1.0),          # tendon 1/20 of the fiber
+            MuscleParameters("compliant", 3000.0, 0.04, 0.4, 0.4, Ldot0=0.4),      # tendon 10 fibers, pennated
+            MuscleParameters("pennated", 500.0, 0.05, 0.2, 0.5, Ldot0=0.5)]
+MUSCLES = th.thelen2003_arrays(ARM26 + EXTREMES, [ARM26_CURVES] * 6 + [th.Thelen2003Parameters()] * 3)
+
+
+def mtu_grid(muscles, n=60):
+    """MTU lengths (n, n_muscles) [m] from a slack tendon with the fiber at 0.3 L0 to a fiber at 1.8 L0 and the
+    tendon 8 % stretched: every case from slack tendons to passive fibers beyond their strain at F0."""
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    low = muscles.tendon_length + 0.3 * muscles.L0 * np.cos(muscles.pennation)
+    high = 1.08 * muscles.tendon_length + 1.8 * muscles.L0
+    return low + s * (high - low)
+
+
+# --------------------------------------------------------------------------- the tendon curve
+
+@pytest.mark.parametrize("strain0", [0.033, 0.04, 0.1])
+def test_tendon_force_and_stiffness_are_continuous_at_the_toe_strain_to_1e_12(strain0):
+    e_toe = float(th.toe_strain(strain0))
+    above = math.nextafter(e_toe, math.inf)
+    force = th.tendon_force_strain(np.array([e_toe, above]), strain0)
+    stiffness = et.tendon_stiffness_strain(np.array([e_toe, above]), strain0)
+    assert force[0] == pytest.approx(th.TOE_FORCE, abs=1e-12)          # the toe's end
+    assert abs(force[1] - force[0]) < 1e-12                             # the line's start
+    assert stiffness[1] == et.linear_stiffness(strain0)                 # the linear branch beyond
+    assert abs(stiffness[0] - stiffness[1]) < 1e-12 * stiffness[1]      # the toe's slope at its end
+
+
+@pytest.mark.parametrize("strain", [-0.01, 0.003, 0.015, 0.0325, 0.05, 0.09])
+def test_tendon_stiffness_is_the_derivative_of_the_force(strain):
+    h = 1e-7
+    difference = (th.tendon_force_strain(strain + h, 0.04) - th.tendon_force_strain(strain - h, 0.04)) / (2 * h)
+    assert et.tendon_stiffness_strain(strain, 0.04) == pytest.approx(difference, rel=1e-7, abs=1e-9)
+
+
+@pytest.mark.parametrize("strain0", [0.033, 0.04])
+def test_tendon_energy_is_the_integral_of_the_force_to_1e_10(strain0):
+    e_toe = float(th.toe_strain(strain0))
+    for strain in (-0.02, 0.0, 0.3 * e_toe, e_toe, strain0, 2.5 * strain0):
+        integral, _ = quad(lambda e: float(th.tendon_force_strain(e, strain0)), 0.0, max(strain, 0.0),
+                           points=[e_toe] if strain > e_toe else None, epsabs=1e-14, epsrel=1e-13)
+        assert abs(et.tendon_energy_strain(strain, strain0) - integral) < 1e-10 * max(integral, 1e-3)
+
+
+def test_tendon_stores_the_work_done_on_it_and_returns_it_over_a_stretch_release_cycle():
+    tendon = et.ThelenTendon(max_isometric_force=624.3, tendon_slack_length=0.2723, FmaxTendonStrain=0.033)
+    peak = 1.8 * tendon.FmaxTendonStrain * tendon.tendon_slack_length        # through the toe, well into the line
+
+    def length(t):
+        return tendon.tendon_slack_length + peak * np.sin(np.pi * t) ** 2
+
+    def power(t, _):
+        return [float(tendon.force(length(t))) * peak * np.pi * np.sin(2 * np.pi * t)]      # F_T · dl_T/dt [W]
+
+    t = np.linspace(0.0, 1.0, 41)
+    work = solve_ivp(power, (0.0, 1.0), [0.0], t_eval=t, method="DOP853", rtol=1e-12, atol=1e-13).y[0]
+    energy = tendon.energy(length(t))
+    assert energy.max() > 5.0                                           # [J]: a real stretch
+    assert np.max(np.abs(work - energy)) < 1e-9 * energy.max()          # stored = work done, at every instant
+    assert abs(work[-1]) < 1e-9 * energy.max()                          # all of it returned at the end
+
+
+def test_thelen_tendon_is_in_newtons_metres_and_joules():
+    tendon = et.ThelenTendon(max_isometric_force=800.0, tendon_slack_length=0.2)
+    assert tendon.FmaxTendonStrain == 0.04                              # OpenSim 4.6's default
+    assert tendon.force(0.2 * 1.04) == pytest.approx(800.0, rel=1e-14)
+    assert tendon.stiffness(0.2 * 1.04) == pytest.approx(800.0 / 0.2 * float(et.linear_stiffness(0.04)), rel=1e-14)
+    assert tendon.energy(0.2 * 1.04) == pytest.approx(800.0 * 0.2 * float(et.tendon_energy_strain(0.04, 0.04)),
+                                                      rel=1e-14)
+    assert tendon.force(0.19) == 0.0 and tendon.energy(0.19) == 0.0
+
+
+@pytest.mark.parametrize("field", ["max_isometric_force", "tendon_slack_length", "FmaxTendonStrain"])
+def test_a_thelen_tendon_refuses_a_non_positive_parameter_naming_it(field):
+    values = {"max_isometric_force": 800.0, "tendon_slack_length": 0.2, "FmaxTendonStrain": 0.04, field: 0.0}
+    with pytest.raises(ArgumentError, match=rf"ThelenTendon: {field} must be > 0"):
+        et.ThelenTendon(**values)
+
+
+# --------------------------------------------------------------------------- static equilibrium
+
+@pytest.mark.parametrize("activation", [0.0, 1e-6, 0.01, 0.2, 1.0])
+def test_equilibrium_residual_is_below_1e_9_newton_on_a_grid_of_lengths(activation):
+    ml = mtu_grid(MUSCLES)
+    eq = et.equilibrium_fiber_length(MUSCLES, ml, activation)
+    assert not eq.at_minimum.any()
+    residual = et.equilibrium_residual(MUSCLES, eq.fiber_length, ml, activation)
+    assert np.max(np.abs(residual)) < 1e-9
+    strain = et.tendon_length(MUSCLES, eq.fiber_length, ml) / MUSCLES.tendon_length - 1.0
+    assert strain.max() > MUSCLES.FmaxTendonStrain.max()                # tendons stretched beyond their strain at F0
+    assert (strain.min() <= 0.0) == (activation == 0.0)                 # slack where no activation pulls
+
+
+def test_equilibrium_solves_each_muscle_and_frame_as_a_scalar_brent_search_would():
+    ml = mtu_grid(MUSCLES, n=7)
+    a = np.linspace(0.01, 1.0, 7)[:, None]
+    eq = et.equilibrium_fiber_length(MUSCLES, ml, a)
+    for i, j in np.ndindex(ml.shape):
+        one = th.Thelen2003Arrays(**{k: v[j:j + 1] for k, v in vars(MUSCLES).items()})
+        low = float(th.minimum_fiber_length(one.L0, one.pennation, one.maximum_pennation_angle)[0])
+        high = float(one.fiber_length(ml[i, j])[0])
+
+        def g(L):
+            return float(et.equilibrium_residual(one, L, ml[i, j], a[i, 0])[0])
+
+        if g(high) <= 0.0:
+            assert eq.fiber_length[i, j] == high
+        else:
+            assert eq.fiber_length[i, j] == pytest.approx(brentq(g, low, high, xtol=1e-15, rtol=1e-15), abs=1e-13)
+
+
+def test_at_a_slack_tendon_the_unactivated_fiber_takes_the_whole_length():
+    ml = MUSCLES.tendon_length + 0.8 * MUSCLES.L0 * np.cos(MUSCLES.pennation)   # fibers below L0: no passive force
+    eq = et.equilibrium_fiber_length(MUSCLES, ml, 0.0)
+    assert eq.fiber_length == pytest.approx(MUSCLES.fiber_length(ml), rel=1e-15)
+    assert et.tendon_length(MUSCLES, eq.fiber_length, ml) == pytest.approx(MUSCLES.tendon_length, rel=1e-14)
+
+
+def test_an_activated_fiber_stretches_its_tendon_by_the_force_it_makes():
+    ml = MUSCLES.tendon_length + MUSCLES.L0 * np.cos(MUSCLES.pennation)
+    rigid = MUSCLES.fiber_length(ml)
+    eq = et.equilibrium_fiber_length(MUSCLES, ml, 1.0)
+    assert np.all(eq.fiber_length < rigid)                              # the tendon took some of the length
+    force = MUSCLES.F0 * th.tendon_force_strain(et.tendon_length(MUSCLES, eq.fiber_length, ml)
+                                                / MUSCLES.tendon_length - 1.0, MUSCLES.FmaxTendonStrain)
+    assert np.all(force > 0.5 * MUSCLES.F0 * np.cos(MUSCLES.pennation))   # near F0 at a fiber near L0
+
+
+def test_a_stiff_tendon_leaves_the_fiber_at_its_rigid_tendon_length():
+    stiff = th.Thelen2003Arrays(**{**vars(MUSCLES), "FmaxTendonStrain": np.full(9, 1e-9)})
+    ml = stiff.tendon_length + np.linspace(0.3, 1.5, 11)[:, None] * stiff.L0 * np.cos(stiff.pennation)
+    eq = et.equilibrium_fiber_length(stiff, ml, 0.7)        # f_T < 2: the tendons stretch by < 2e-9 l_Ts
+    rigid = stiff.fiber_length(ml)
+    assert np.max(np.abs(eq.fiber_length - rigid) / stiff.L0) < 1e-7   # ε0·l_Ts·f_T/L0 ≲ 1e-8
+    # the residual is at the float resolution of the lengths: one ulp of l_MT times the tendon's stiffness [N/m]
+    resolution = np.spacing(ml) * stiff.F0 / stiff.tendon_length * et.linear_stiffness(stiff.FmaxTendonStrain)
+    assert np.all(np.abs(et.equilibrium_residual(stiff, eq.fiber_length, ml, 0.7)) <= 4 * resolution)
+
+
+def test_a_fiber_stronger_than_its_tendon_even_at_its_minimum_length_is_held_there():
+    shortest = th.minimum_fiber_length(MUSCLES.L0, MUSCLES.pennation, MUSCLES.maximum_pennation_angle)
+    too_short = MUSCLES.tendon_length + 0.5 * shortest * np.cos(MUSCLES.maximum_pennation_angle)
+    barely = MUSCLES.tendon_length * (1 + 1e-6) + shortest * np.cos(MUSCLES.maximum_pennation_angle)
+    eq = et.equilibrium_fiber_length(MUSCLES, np.stack([too_short, barely]), 1.0)
+    assert eq.at_minimum.all()
+    assert eq.fiber_length == pytest.approx(np.stack([shortest, shortest]), rel=1e-15)
+    assert np.all(et.equilibrium_residual(MUSCLES, eq.fiber_length, barely, 1.0) > 0)   # the fiber wins
