@@ -50,6 +50,7 @@ from muscles.thelen2003 import (
     pennation_angle,
     tendon_force_strain,
     toe_strain,
+    velocity_of_force,
 )
 from muscles.thelen2003 import fiber_length as rigid_tendon_fiber_length
 
@@ -235,3 +236,52 @@ def _residual_of_columns(L, ml, a, F0, L0, tendon_slack, pennation, maximum_penn
     with np.errstate(over="ignore"):    # the toe's exponential of a strain on the linear branch, then discarded
         tendon = tendon_force_strain((ml - L * cos) / tendon_slack - 1.0, FmaxTendonStrain)
     return F0 * (fiber * cos - tendon)
+
+
+# --------------------------------------------------------------------------- fiber velocity
+
+def fiber_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
+    """dL/dt [m/s] (positive lengthening): the fiber velocity that keeps the tendon and the fiber in equilibrium,
+    the state derivative of an equilibrium forward simulation (OpenSim's ``Thelen2003Muscle::calcFiberVelocityInfo``).
+
+    At fiber lengths ``L`` [m], MTU lengths ``l_MT`` [m] and activations a [-], ``(..., n_muscles)``: Eq. (1) of the
+    module solved for the force–velocity multiplier,
+
+        f_V = (f_T(ε)/cos α − f_PE(L/L0)) / (a f_L(L/L0)),
+
+    then Thelen's inverse force–velocity curve (Eq. 6–7, OpenSim's linear extensions below f_V = 0 and above
+    θ F_len; :func:`muscles.thelen2003.velocity_of_force`) gives ``dL/dt = V_max L0 ṽ(f_V, a)``. Only the lengths
+    enter: the MTU rate moves the tendon (:func:`tendon_velocity`), not the fiber directly. OpenSim's handling of its
+    singularities, kept here: a is clamped to [minimum_activation, 1] (so a f_L > 0: f_L is a Gaussian), L is
+    clamped to at least L_min (so cos α >= cos α_max > 0), and a fiber at or below L_min that would shorten has
+    velocity 0 ("fiber state clamped").
+    """
+    L = np.asarray(fiber_length, dtype=float)
+    shortest = minimum_fiber_length(muscles.L0, muscles.pennation, muscles.maximum_pennation_angle)
+    held = np.maximum(L, shortest)
+    a = np.clip(activation, muscles.minimum_activation, 1.0)
+    v = muscles.Ldot0 * velocity_of_force(force_velocity_multiplier(muscles, held, mtu_length, a), a, muscles.Af,
+                                          muscles.Flen, muscles.fv_linear_extrap_threshold)
+    return np.where((L <= shortest) & (v <= 0.0), 0.0, v)
+
+
+def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
+    """f_V = (f_T(ε)/cos α − f_PE) / (a f_L) [-]: the force–velocity multiplier that balances the tendon (Eq. (1)
+    solved for f_V) at fiber lengths [m] > 0, MTU lengths [m] and activations a > 0 [-] (used as given)."""
+    L = np.asarray(fiber_length, dtype=float)
+    l_norm = L / muscles.L0
+    cos = np.cos(muscles.pennation_angle(L))
+    with np.errstate(over="ignore"):    # the toe's exponential of a strain on the linear branch, then discarded
+        f_T = tendon_force_strain((np.asarray(mtu_length, dtype=float) - L * cos) / muscles.tendon_length - 1.0,
+                                  muscles.FmaxTendonStrain)
+    active = f_T / cos - passive_force_length(l_norm, muscles.FmaxMuscleStrain, muscles.KshapePassive)
+    return active / (np.asarray(activation, dtype=float) * active_force_length(l_norm, muscles.KshapeActive))
+
+
+def tendon_velocity(muscles: Thelen2003Arrays, fiber_length, fiber_velocity, mtu_rate):
+    """dl_T/dt = dl_MT/dt − (dL/dt)/cos α [m/s]: the MTU lengthening rate less the fiber's along the tendon (with the
+    fixed width L sin α = h, d(L cos α)/dt = (dL/dt)/cos α), at fiber lengths [m] and rates [m/s] and MTU rates
+    [m/s], ``(..., n_muscles)``."""
+    L = np.asarray(fiber_length, dtype=float)
+    return np.asarray(mtu_rate, dtype=float) - np.asarray(fiber_velocity, dtype=float) / np.cos(
+        muscles.pennation_angle(L))

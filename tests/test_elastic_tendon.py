@@ -174,3 +174,86 @@ def test_a_fiber_stronger_than_its_tendon_even_at_its_minimum_length_is_held_the
     assert eq.at_minimum.all()
     assert eq.fiber_length == pytest.approx(np.stack([shortest, shortest]), rel=1e-15)
     assert np.all(et.equilibrium_residual(MUSCLES, eq.fiber_length, barely, 1.0) > 0)   # the fiber wins
+
+
+# --------------------------------------------------------------------------- fiber velocity
+
+ARM26_MUSCLES = th.thelen2003_arrays(ARM26, [ARM26_CURVES] * 6)
+
+
+def lengthening(rate, activation, duration):
+    """(dense solution, MTU length of t): arm26's fibers integrated from their static equilibrium at MTU lengths
+    l_Ts + L0 cos α0 while the MTUs lengthen at ``rate`` [m/s] at constant activation."""
+    m = ARM26_MUSCLES
+    start = m.tendon_length + m.L0 * np.cos(m.pennation)
+
+    def mtu(t):
+        return start + rate * np.asarray(t)[..., None]
+
+    L0 = et.equilibrium_fiber_length(m, start, activation).fiber_length
+    solution = solve_ivp(lambda t, L: et.fiber_velocity(m, L, mtu(t), activation), (0.0, duration), L0,
+                         method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
+    assert solution.success
+    return solution.sol, mtu
+
+
+def test_a_fiber_in_static_equilibrium_does_not_move():
+    m = ARM26_MUSCLES
+    ml = mtu_grid(m, n=9)
+    for a in (0.01, 0.3, 1.0):
+        eq = et.equilibrium_fiber_length(m, ml, a)
+        # [m/s]: the residual's float noise over a·f_L (small at a = 0.01 on a long fiber) and the curve's slope
+        assert np.max(np.abs(et.fiber_velocity(m, eq.fiber_length, ml, a))) < 1e-12
+
+
+def test_the_fiber_velocity_keeps_tendon_and_fiber_in_equilibrium_along_a_constant_activation_lengthening():
+    m, a = ARM26_MUSCLES, 0.5
+    L, mtu = lengthening(0.05, a, 0.8)
+    t, h = np.linspace(0.05, 0.75, 15), 1e-4
+    difference = (L(t + h) - L(t - h)).T / (2 * h)                      # [m/s], central differences of the states
+    assert np.max(np.abs(difference - et.fiber_velocity(m, L(t).T, mtu(t), a))) < 1e-7
+    # Thelen's force–velocity at the finite-difference velocity (closed form) balances the tendon
+    fv = th.force_velocity(difference / m.Ldot0, a, m.Af, m.Flen, m.fv_linear_extrap_threshold)
+    assert fv.min() > 1.0                                               # lengthening: eccentric
+    assert np.max(np.abs(et.equilibrium_residual(m, L(t).T, mtu(t), a, fv)) / m.F0) < 2e-7
+
+
+def test_a_slow_lengthening_moves_the_fiber_as_the_static_equilibrium_moves():
+    m, a, rate = ARM26_MUSCLES, 0.5, 1e-4
+    L, mtu = lengthening(rate, a, 0.8)
+    t, h = np.linspace(0.5, 0.7, 5), 1e-3                               # after > 10 fiber-tendon time constants
+    static = (et.equilibrium_fiber_length(m, mtu(t + h), a).fiber_length
+              - et.equilibrium_fiber_length(m, mtu(t - h), a).fiber_length) / (2 * h)
+    assert np.max(np.abs(et.fiber_velocity(m, L(t).T, mtu(t), a) / static - 1.0)) < 1e-4
+
+
+def test_the_tendon_velocity_is_the_rate_of_the_tendon_length():
+    m, a, rate = ARM26_MUSCLES, 0.5, 0.05
+    L, mtu = lengthening(rate, a, 0.5)
+    t, h = np.linspace(0.05, 0.45, 9), 1e-5
+    difference = (et.tendon_length(m, L(t + h).T, mtu(t + h)) - et.tendon_length(m, L(t - h).T, mtu(t - h))) / (2 * h)
+    velocity = et.tendon_velocity(m, L(t).T, et.fiber_velocity(m, L(t).T, mtu(t), a), rate)
+    assert np.max(np.abs(velocity - difference)) < 1e-8                 # [m/s]; the velocities reach 1.6e-3
+
+
+def test_an_overstretched_tendon_lengthens_the_fiber_and_an_unloaded_one_lets_it_shorten():
+    m, a = ARM26_MUSCLES, 0.4
+    ml = m.tendon_length + m.L0 * np.cos(m.pennation)
+    L = et.equilibrium_fiber_length(m, ml, a).fiber_length
+    assert np.all(et.fiber_velocity(m, L, ml + 1e-3, a) > 0.0)
+    assert np.all(et.fiber_velocity(m, L, ml - 1e-3, a) < 0.0)
+
+
+def test_a_fiber_at_its_minimum_length_does_not_shorten_further_but_may_lengthen():
+    m = ARM26_MUSCLES
+    shortest = th.minimum_fiber_length(m.L0, m.pennation, m.maximum_pennation_angle)
+    slack = m.tendon_length + shortest * np.cos(m.maximum_pennation_angle)
+    assert np.all(et.fiber_velocity(m, shortest, slack, 1.0) == 0.0)                   # it would shorten: held
+    assert np.all(et.fiber_velocity(m, shortest, slack + 0.1 * m.tendon_length, 0.01) > 0.0)
+
+
+def test_activation_below_the_minimum_moves_the_fiber_as_the_minimum_activation_does():
+    m = ARM26_MUSCLES
+    ml = m.tendon_length + m.L0 * np.cos(m.pennation)
+    L = et.equilibrium_fiber_length(m, ml, 0.2).fiber_length
+    assert np.array_equal(et.fiber_velocity(m, L, ml, 0.0), et.fiber_velocity(m, L, ml, m.minimum_activation))
