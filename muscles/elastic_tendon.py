@@ -132,6 +132,13 @@ class ThelenTendon:
                 * tendon_energy_strain(self.strain(length), self.FmaxTendonStrain))
 
 
+def _tendon_force_strain(strain, FmaxTendonStrain):
+    """:func:`muscles.thelen2003.tendon_force_strain` without the overflow warning of its toe branch, which numpy
+    evaluates at strains far on the linear branch too, then discards."""
+    with np.errstate(over="ignore"):
+        return tendon_force_strain(strain, FmaxTendonStrain)
+
+
 # --------------------------------------------------------------------------- geometry and equilibrium
 
 def tendon_length(muscles: Thelen2003Arrays, fiber_length, mtu_length):
@@ -233,9 +240,7 @@ def _residual_of_columns(L, ml, a, F0, L0, tendon_slack, pennation, maximum_penn
     l_norm = L / L0
     fiber = a * active_force_length(l_norm, KshapeActive) + passive_force_length(l_norm, FmaxMuscleStrain,
                                                                                  KshapePassive)
-    with np.errstate(over="ignore"):    # the toe's exponential of a strain on the linear branch, then discarded
-        tendon = tendon_force_strain((ml - L * cos) / tendon_slack - 1.0, FmaxTendonStrain)
-    return F0 * (fiber * cos - tendon)
+    return F0 * (fiber * cos - _tendon_force_strain((ml - L * cos) / tendon_slack - 1.0, FmaxTendonStrain))
 
 
 # --------------------------------------------------------------------------- fiber velocity
@@ -245,7 +250,7 @@ def fiber_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, activati
     the state derivative of an equilibrium forward simulation (OpenSim's ``Thelen2003Muscle::calcFiberVelocityInfo``).
 
     At fiber lengths ``L`` [m], MTU lengths ``l_MT`` [m] and activations a [-], ``(..., n_muscles)``: Eq. (1) of the
-    module solved for the force–velocity multiplier,
+    module solved for the force–velocity multiplier (:func:`force_velocity_multiplier`),
 
         f_V = (f_T(ε)/cos α − f_PE(L/L0)) / (a f_L(L/L0)),
 
@@ -256,13 +261,20 @@ def fiber_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, activati
     clamped to at least L_min (so cos α >= cos α_max > 0), and a fiber at or below L_min that would shorten has
     velocity 0 ("fiber state clamped").
     """
+    return _fiber_kinetics(muscles, fiber_length, mtu_length, activation)[0]
+
+
+def _fiber_kinetics(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
+    """(dL/dt [m/s], f_V [-], held, L clamped to L_min [m], a clamped [-]) of :func:`fiber_velocity`; ``held`` is
+    True where the fiber at L_min would shorten (velocity 0, f_V = 1 there, as OpenSim sets them)."""
     L = np.asarray(fiber_length, dtype=float)
     shortest = minimum_fiber_length(muscles.L0, muscles.pennation, muscles.maximum_pennation_angle)
-    held = np.maximum(L, shortest)
+    clamped = np.maximum(L, shortest)
     a = np.clip(activation, muscles.minimum_activation, 1.0)
-    v = muscles.Ldot0 * velocity_of_force(force_velocity_multiplier(muscles, held, mtu_length, a), a, muscles.Af,
-                                          muscles.Flen, muscles.fv_linear_extrap_threshold)
-    return np.where((L <= shortest) & (v <= 0.0), 0.0, v)
+    fv = force_velocity_multiplier(muscles, clamped, mtu_length, a)
+    v = muscles.Ldot0 * velocity_of_force(fv, a, muscles.Af, muscles.Flen, muscles.fv_linear_extrap_threshold)
+    held = (L <= shortest) & (v <= 0.0)
+    return np.where(held, 0.0, v), np.where(held, 1.0, fv), held, clamped, a
 
 
 def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
@@ -271,9 +283,8 @@ def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_lengt
     L = np.asarray(fiber_length, dtype=float)
     l_norm = L / muscles.L0
     cos = np.cos(muscles.pennation_angle(L))
-    with np.errstate(over="ignore"):    # the toe's exponential of a strain on the linear branch, then discarded
-        f_T = tendon_force_strain((np.asarray(mtu_length, dtype=float) - L * cos) / muscles.tendon_length - 1.0,
-                                  muscles.FmaxTendonStrain)
+    f_T = _tendon_force_strain((np.asarray(mtu_length, dtype=float) - L * cos) / muscles.tendon_length - 1.0,
+                               muscles.FmaxTendonStrain)
     active = f_T / cos - passive_force_length(l_norm, muscles.FmaxMuscleStrain, muscles.KshapePassive)
     return active / (np.asarray(activation, dtype=float) * active_force_length(l_norm, muscles.KshapeActive))
 
@@ -285,3 +296,52 @@ def tendon_velocity(muscles: Thelen2003Arrays, fiber_length, fiber_velocity, mtu
     L = np.asarray(fiber_length, dtype=float)
     return np.asarray(mtu_rate, dtype=float) - np.asarray(fiber_velocity, dtype=float) / np.cos(
         muscles.pennation_angle(L))
+
+
+# --------------------------------------------------------------------------- the MuscleAnalysis quantities
+
+@dataclass(frozen=True)
+class MuscleAnalysis:
+    """OpenSim's MuscleAnalysis quantities of Thelen2003 muscles with elastic tendons, arrays ``(..., n_muscles)``
+    (frames × muscles); fiber lengths below L_min are read as L_min, as OpenSim reads them.
+
+    Attributes:
+        fiber_length: L [m].
+        pennation_angle: α [rad] (fixed width: L sin α = L0 sin α0).
+        tendon_length: l_T = l_MT − L cos α [m].
+        tendon_strain: ε = l_T/l_Ts − 1 [-].
+        fiber_velocity: dL/dt [m/s], positive lengthening (:func:`fiber_velocity`).
+        tendon_velocity: dl_T/dt [m/s] (:func:`tendon_velocity`).
+        active_fiber_force: a f_L f_V F0 [N] along the fiber, a clamped to [minimum_activation, 1]; 0 where the fiber
+            is held at L_min.
+        passive_fiber_force: f_PE F0 [N] along the fiber.
+        tendon_force: f_T(ε) F0 [N]; equal to (active + passive)·cos α where the fiber is not held.
+    """
+
+    fiber_length: np.ndarray
+    pennation_angle: np.ndarray
+    tendon_length: np.ndarray
+    tendon_strain: np.ndarray
+    fiber_velocity: np.ndarray
+    tendon_velocity: np.ndarray
+    active_fiber_force: np.ndarray
+    passive_fiber_force: np.ndarray
+    tendon_force: np.ndarray
+
+
+def muscle_analysis(muscles: Thelen2003Arrays, fiber_length, mtu_length, mtu_rate, activation) -> MuscleAnalysis:
+    """The MuscleAnalysis quantities at fiber lengths L [m] (the states), MTU lengths l_MT [m] and lengthening rates
+    [m/s] and activations a [-], all broadcasting ``(..., n_muscles)`` (see :class:`MuscleAnalysis` for units)."""
+    v, fv, held, L, a = _fiber_kinetics(muscles, fiber_length, mtu_length, activation)
+    alpha = muscles.pennation_angle(L)
+    l_T = np.asarray(mtu_length, dtype=float) - L * np.cos(alpha)
+    strain = l_T / muscles.tendon_length - 1.0
+    l_norm = L / muscles.L0
+    active = np.where(held, 0.0, muscles.F0 * a * active_force_length(l_norm, muscles.KshapeActive) * fv)
+    tendon = muscles.F0 * _tendon_force_strain(strain, muscles.FmaxTendonStrain)
+    return MuscleAnalysis(fiber_length=L, pennation_angle=alpha, tendon_length=l_T, tendon_strain=strain,
+                          fiber_velocity=v, tendon_velocity=tendon_velocity(muscles, L, v, mtu_rate),
+                          active_fiber_force=active,
+                          passive_fiber_force=muscles.F0 * passive_force_length(l_norm, muscles.FmaxMuscleStrain,
+                                                                                muscles.KshapePassive),
+                          tendon_force=tendon)

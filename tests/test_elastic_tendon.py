@@ -12,6 +12,7 @@ from muscles import elastic_tendon as et
 from muscles import thelen2003 as th
 from muscles.arguments import ArgumentError
 from muscles.parameters import MuscleParameters
+from tests.conftest import ROBOTS
 
 ARM26_CURVES = th.Thelen2003Parameters(FmaxTendonStrain=0.033, FmaxMuscleStrain=0.6, KshapeActive=0.5,
                                        KshapePassive=4.0, Af=0.3, Flen=1.8, activation_time_constant=0.01,
@@ -257,3 +258,134 @@ def test_activation_below_the_minimum_moves_the_fiber_as_the_minimum_activation_
     ml = m.tendon_length + m.L0 * np.cos(m.pennation)
     L = et.equilibrium_fiber_length(m, ml, 0.2).fiber_length
     assert np.array_equal(et.fiber_velocity(m, L, ml, 0.0), et.fiber_velocity(m, L, ml, m.minimum_activation))
+
+
+# --------------------------------------------------------------------------- the MuscleAnalysis quantities
+
+def test_muscle_analysis_is_consistent_with_the_equilibrium_and_the_tendon():
+    m, a = ARM26_MUSCLES, 0.6
+    ml = mtu_grid(m, n=5)
+    eq = et.equilibrium_fiber_length(m, ml, a)
+    out = et.muscle_analysis(m, eq.fiber_length, ml, 0.02, a)
+    assert out.fiber_velocity == pytest.approx(np.zeros_like(ml), abs=1e-12)
+    assert out.tendon_velocity == pytest.approx(np.full_like(ml, 0.02), abs=1e-12)     # the tendon takes it all
+    along = (out.active_fiber_force + out.passive_fiber_force) * np.cos(out.pennation_angle)
+    assert np.max(np.abs(along - out.tendon_force)) < 1e-9                               # [N]
+    tendons = [et.ThelenTendon(F0, slack, e0) for F0, slack, e0 in zip(m.F0, m.tendon_length, m.FmaxTendonStrain)]
+    assert out.tendon_force == pytest.approx(np.stack([t.force(out.tendon_length[:, j])
+                                                       for j, t in enumerate(tendons)], axis=1), rel=1e-14)
+    assert out.tendon_strain == pytest.approx(out.tendon_length / m.tendon_length - 1.0, rel=1e-14)
+
+
+def test_muscle_analysis_reports_no_active_force_from_a_fiber_held_at_its_minimum_length():
+    m = ARM26_MUSCLES
+    shortest = th.minimum_fiber_length(m.L0, m.pennation, m.maximum_pennation_angle)
+    out = et.muscle_analysis(m, 0.5 * shortest, m.tendon_length + shortest * np.cos(m.maximum_pennation_angle),
+                             -0.1, 1.0)
+    assert np.array_equal(out.fiber_length, shortest)                  # read as L_min
+    assert np.all(out.active_fiber_force == 0.0) and np.all(out.fiber_velocity == 0.0)
+    assert out.tendon_velocity == pytest.approx(np.full(6, -0.1), rel=1e-15)
+
+
+# --------------------------------------------------------------------------- against OpenSim 4.6 on arm26
+
+ANALYSIS_GETTERS = {"fiber_length": "FiberLength", "pennation_angle": "PennationAngle",
+                    "tendon_length": "TendonLength", "tendon_strain": "TendonStrain",
+                    "fiber_velocity": "FiberVelocity", "tendon_velocity": "TendonVelocity",
+                    "active_fiber_force": "ActiveFiberForce", "passive_fiber_force": "PassiveFiberForce",
+                    "tendon_force": "TendonForce"}
+"""Our MuscleAnalysis field → OpenSim's Muscle getter (``get<Name>(state)``)."""
+
+
+@pytest.fixture(scope="module")
+def arm26():
+    """(model, state, its six Thelen2003Muscles, our Thelen2003Arrays of them, read from OpenSim's objects)."""
+    osim = pytest.importorskip("opensim")
+    model = osim.Model(str(ROBOTS / "arm26" / "arm26.osim"))
+    state = model.initSystem()
+    muscles = [osim.Thelen2003Muscle.safeDownCast(model.getMuscles().get(i)) for i in range(6)]
+    params = [MuscleParameters(mu.getName(), mu.getMaxIsometricForce(), mu.getOptimalFiberLength(),
+                               mu.getTendonSlackLength(), mu.getPennationAngleAtOptimalFiberLength(),
+                               Ldot0=mu.getMaxContractionVelocity() * mu.getOptimalFiberLength()) for mu in muscles]
+    curves = [th.Thelen2003Parameters(**{n: getattr(mu, f"get_{n}")() for n in th.PARAMETER_NAMES}) for mu in muscles]
+    return model, state, muscles, th.thelen2003_arrays(params, curves)
+
+
+def set_pose(model, state, shoulder, elbow, shoulder_speed=0.0, elbow_speed=0.0):
+    coordinates = model.getCoordinateSet()
+    for name, q, qdot in (("r_shoulder_elev", shoulder, shoulder_speed), ("r_elbow_flex", elbow, elbow_speed)):
+        coordinates.get(name).setValue(state, q)
+        coordinates.get(name).setSpeedValue(state, qdot)
+
+
+def test_arm26_parameters_are_those_of_its_file(arm26):
+    _, _, _, ours = arm26
+    assert ours.F0 == pytest.approx(ARM26_MUSCLES.F0, rel=1e-15)
+    assert ours.tendon_length == pytest.approx(ARM26_MUSCLES.tendon_length, rel=1e-15)
+    for name in th.PARAMETER_NAMES:
+        assert getattr(ours, name) == pytest.approx(getattr(ARM26_MUSCLES, name), rel=1e-15), name
+
+
+def test_static_equilibrium_matches_opensims_equilibrate_muscles_on_arm26(arm26):
+    model, state, muscles, ours = arm26
+    names = ("fiber_length", "tendon_length", "tendon_strain", "active_fiber_force", "passive_fiber_force")
+    theirs, mtu, activation = {n: [] for n in names}, [], []
+    for shoulder in (-0.5, 0.0, 0.8, 1.6):
+        for elbow in (0.0, 0.6, 1.2, 2.0):
+            for a in (0.01, 0.05, 0.3, 1.0):
+                set_pose(model, state, shoulder, elbow)
+                for mu in muscles:
+                    mu.setActivation(state, a)
+                model.equilibrateMuscles(state)
+                model.realizeDynamics(state)
+                mtu.append([mu.getLength(state) for mu in muscles])
+                activation.append(a)
+                for n in names:
+                    theirs[n].append([getattr(mu, f"get{ANALYSIS_GETTERS[n]}")(state) for mu in muscles])
+    mtu, activation = np.array(mtu), np.array(activation)[:, None]
+    theirs = {n: np.array(v) for n, v in theirs.items()}
+    assert theirs["tendon_strain"].max() > 0.05 and theirs["passive_fiber_force"].max() > 1000.0   # a real range
+    eq = et.equilibrium_fiber_length(ours, mtu, activation)
+    assert not eq.at_minimum.any()
+    # OpenSim's Newton stops at a residual of 1e-8·F0 [N]; ours is at the float resolution
+    assert np.all(np.abs(et.equilibrium_residual(ours, theirs["fiber_length"], mtu, activation)) <= 1e-8 * ours.F0)
+    out = et.muscle_analysis(ours, eq.fiber_length, mtu, 0.0, activation)
+    assert np.max(np.abs(out.fiber_length - theirs["fiber_length"])) < 1e-8                   # [m]; 5e-10 measured
+    assert np.max(np.abs(out.tendon_length - theirs["tendon_length"])) < 1e-8                 # [m]
+    assert np.max(np.abs(out.tendon_strain - theirs["tendon_strain"])) < 1e-7                 # [-]; 2e-9 measured
+    for n in ("active_fiber_force", "passive_fiber_force"):                                   # 1e-8·F0 measured
+        assert np.all(np.abs(getattr(out, n) - theirs[n]) <= 3e-8 * ours.F0), n
+
+
+def test_muscle_analysis_equals_opensims_out_of_equilibrium_with_the_arm_moving(arm26):
+    model, state, muscles, ours = arm26
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        set_pose(model, state, rng.uniform(-0.5, 1.6), rng.uniform(0.0, 2.0), rng.uniform(-2, 2), rng.uniform(-2, 2))
+        a = rng.uniform(0.0, 1.0)                                       # below 0.01 too: both clamp it
+        for mu in muscles:
+            mu.setActivation(state, a)
+        model.realizeVelocity(state)
+        mtu = np.array([mu.getLength(state) for mu in muscles])
+        rate = np.array([mu.getLengtheningSpeed(state) for mu in muscles])
+        L = et.equilibrium_fiber_length(ours, mtu, max(a, 0.01)).fiber_length * rng.uniform(0.99, 1.01, 6)
+        for mu, length in zip(muscles, L):
+            mu.setFiberLength(state, float(length))
+        model.realizeDynamics(state)
+        out = et.muscle_analysis(ours, L, mtu, rate, a)
+        for name, getter in ANALYSIS_GETTERS.items():
+            theirs = np.array([getattr(mu, f"get{getter}")(state) for mu in muscles])
+            assert getattr(out, name) == pytest.approx(theirs, rel=1e-12, abs=1e-12 * np.abs(theirs).max()), name
+
+
+def test_tendon_energy_equals_opensims_tendon_potential_energy(arm26):
+    model, state, muscles, ours = arm26
+    set_pose(model, state, 0.3, 1.0)
+    for mu in muscles:
+        mu.setActivation(state, 0.8)
+    model.equilibrateMuscles(state)
+    model.realizeDynamics(state)
+    for j, mu in enumerate(muscles):
+        tendon = et.ThelenTendon(ours.F0[j], ours.tendon_length[j], ours.FmaxTendonStrain[j])
+        assert mu.getTendonStrain(state) > th.toe_strain(ours.FmaxTendonStrain[j]) * 0.2
+        assert tendon.energy(mu.getTendonLength(state)) == pytest.approx(mu.getTendonPotentialEnergy(state), rel=1e-12)
