@@ -389,3 +389,41 @@ def test_tendon_energy_equals_opensims_tendon_potential_energy(arm26):
         tendon = et.ThelenTendon(ours.F0[j], ours.tendon_length[j], ours.FmaxTendonStrain[j])
         assert mu.getTendonStrain(state) > th.toe_strain(ours.FmaxTendonStrain[j]) * 0.2
         assert tendon.energy(mu.getTendonLength(state)) == pytest.approx(mu.getTendonPotentialEnergy(state), rel=1e-12)
+
+
+def test_fiber_lengths_follow_opensims_forward_integration_with_the_arm_locked():
+    """Fibers started 2–5 % off their equilibrium at constant activation 0.5 (excitation 0.5 too, so OpenSim's
+    activation stays put) relax along dL/dt of :func:`fiber_velocity` as OpenSim's Manager integrates them."""
+    osim = pytest.importorskip("opensim")
+    model = osim.Model(str(ROBOTS / "arm26" / "arm26.osim"))
+    controller = osim.PrescribedController()
+    for i in range(6):
+        controller.addActuator(model.getMuscles().get(i))
+        controller.prescribeControlForActuator(model.getMuscles().get(i).getName(), osim.Constant(0.5))
+    model.addController(controller)
+    for name, q in (("r_shoulder_elev", 0.4), ("r_elbow_flex", 1.0)):
+        model.getCoordinateSet().get(name).setDefaultValue(q)
+        model.getCoordinateSet().get(name).setDefaultLocked(True)
+    state = model.initSystem()
+    muscles = [osim.Thelen2003Muscle.safeDownCast(model.getMuscles().get(i)) for i in range(6)]
+    for mu in muscles:
+        mu.setActivation(state, 0.5)
+    model.realizePosition(state)
+    mtu = np.array([mu.getLength(state) for mu in muscles])
+    start = et.equilibrium_fiber_length(ARM26_MUSCLES, mtu, 0.5).fiber_length * np.array([0.97, 1.03, 0.98, 1.02,
+                                                                                          0.95, 1.05])
+    for mu, length in zip(muscles, start):
+        mu.setFiberLength(state, float(length))
+    manager = osim.Manager(model)
+    manager.setIntegratorAccuracy(1e-10)
+    state.setTime(0.0)
+    manager.initialize(state)
+    manager.integrate(0.5)
+    table = manager.getStatesTable()
+    t = np.array(table.getIndependentColumn())
+    theirs = np.column_stack([table.getDependentColumn(f"/forceset/{mu.getName()}/fiber_length").to_numpy()
+                              for mu in muscles])
+    ours = solve_ivp(lambda _, L: et.fiber_velocity(ARM26_MUSCLES, L, mtu, 0.5), (0.0, 0.5), start, method="LSODA",
+                     rtol=1e-11, atol=1e-13, dense_output=True).sol(t).T
+    assert np.max(np.abs(theirs - start)) > 5e-3                       # [m]: the fibers moved
+    assert np.max(np.abs(ours - theirs)) < 1e-8                         # [m]; 5e-10 measured, the aim is 1e-4
