@@ -90,6 +90,13 @@ def tendon_energy_strain(strain, FmaxTendonStrain):
     return np.where(eps > e_toe, linear, toe(np.clip(eps, 0.0, e_toe)))
 
 
+def _tendon_force_strain(strain, FmaxTendonStrain):
+    """:func:`muscles.thelen2003.tendon_force_strain` without the overflow warning of its toe branch, which numpy
+    evaluates at strains far on the linear branch too, then discards."""
+    with np.errstate(over="ignore"):
+        return tendon_force_strain(strain, FmaxTendonStrain)
+
+
 @dataclass(frozen=True)
 class ThelenTendon:
     """One Thelen2003 tendon in SI units.
@@ -98,8 +105,8 @@ class ThelenTendon:
         max_isometric_force: F0, the muscle's maximum isometric force, the tendon's force at strain ε0 [N], > 0;
             required.
         tendon_slack_length: l_Ts, the length at which the tendon starts to carry force [m], > 0; required.
-        FmaxTendonStrain: ε0, the tendon strain at F0 [-], > 0; default 0.04, OpenSim 4.6's default (Thelen 2003
-            gives 0.033 for young adults, 0.05 for older ones; gait2392 and arm26 use 0.033).
+        FmaxTendonStrain: ε0, the tendon strain at F0 [-], > 0; default 0.04, OpenSim 4.6's default (the
+            ``Thelen2003Muscle()`` constructor's; arm26 and gait2392 give 0.033).
     """
 
     max_isometric_force: float
@@ -118,7 +125,7 @@ class ThelenTendon:
 
     def force(self, length):
         """F_T = F0 f_T(ε) [N] at tendon lengths [m]."""
-        return self.max_isometric_force * tendon_force_strain(self.strain(length), self.FmaxTendonStrain)
+        return self.max_isometric_force * _tendon_force_strain(self.strain(length), self.FmaxTendonStrain)
 
     def stiffness(self, length):
         """dF_T/dl_T = F0/l_Ts · df_T/dε [N/m] at tendon lengths [m]."""
@@ -130,13 +137,6 @@ class ThelenTendon:
         energy)."""
         return (self.max_isometric_force * self.tendon_slack_length
                 * tendon_energy_strain(self.strain(length), self.FmaxTendonStrain))
-
-
-def _tendon_force_strain(strain, FmaxTendonStrain):
-    """:func:`muscles.thelen2003.tendon_force_strain` without the overflow warning of its toe branch, which numpy
-    evaluates at strains far on the linear branch too, then discards."""
-    with np.errstate(over="ignore"):
-        return tendon_force_strain(strain, FmaxTendonStrain)
 
 
 # --------------------------------------------------------------------------- geometry and equilibrium
