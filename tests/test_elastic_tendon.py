@@ -391,39 +391,79 @@ def test_tendon_energy_equals_opensims_tendon_potential_energy(arm26):
         assert tendon.energy(mu.getTendonLength(state)) == pytest.approx(mu.getTendonPotentialEnergy(state), rel=1e-12)
 
 
-def test_fiber_lengths_follow_opensims_forward_integration_with_the_arm_locked():
-    """Fibers started 2–5 % off their equilibrium at constant activation 0.5 (excitation 0.5 too, so OpenSim's
-    activation stays put) relax along dL/dt of :func:`fiber_velocity` as OpenSim's Manager integrates them."""
-    osim = pytest.importorskip("opensim")
+def arm26_at_constant_excitation(osim, elbow):
+    """(model, state, muscles) of arm26 driven by excitation 0.5 on all six muscles, activation set to 0.5 (so it
+    stays put), the shoulder locked at 0.4 rad and the elbow locked at ``elbow`` [rad] or prescribed by it (an
+    OpenSim Function of time)."""
     model = osim.Model(str(ROBOTS / "arm26" / "arm26.osim"))
     controller = osim.PrescribedController()
     for i in range(6):
         controller.addActuator(model.getMuscles().get(i))
         controller.prescribeControlForActuator(model.getMuscles().get(i).getName(), osim.Constant(0.5))
     model.addController(controller)
-    for name, q in (("r_shoulder_elev", 0.4), ("r_elbow_flex", 1.0)):
-        model.getCoordinateSet().get(name).setDefaultValue(q)
-        model.getCoordinateSet().get(name).setDefaultLocked(True)
+    shoulder, elbow_coordinate = (model.getCoordinateSet().get(n) for n in ("r_shoulder_elev", "r_elbow_flex"))
+    shoulder.setDefaultValue(0.4)
+    shoulder.setDefaultLocked(True)
+    if isinstance(elbow, float):
+        elbow_coordinate.setDefaultValue(elbow)
+        elbow_coordinate.setDefaultLocked(True)
+    else:
+        elbow_coordinate.setPrescribedFunction(elbow)
+        elbow_coordinate.setDefaultIsPrescribed(True)
+        elbow_coordinate.setDefaultValue(elbow.calcValue(osim.Vector(1, 0.0)))
     state = model.initSystem()
     muscles = [osim.Thelen2003Muscle.safeDownCast(model.getMuscles().get(i)) for i in range(6)]
     for mu in muscles:
         mu.setActivation(state, 0.5)
     model.realizePosition(state)
+    return model, state, muscles
+
+
+def opensim_fiber_lengths(osim, model, state, muscles, duration):
+    """(times [s], fiber lengths (n_times, 6) [m]) of OpenSim's Manager integrating ``state`` to ``duration``."""
+    manager = osim.Manager(model)
+    manager.setIntegratorAccuracy(1e-10)
+    state.setTime(0.0)
+    manager.initialize(state)
+    manager.integrate(duration)
+    table = manager.getStatesTable()
+    return np.array(table.getIndependentColumn()), np.column_stack(
+        [table.getDependentColumn(f"/forceset/{mu.getName()}/fiber_length").to_numpy() for mu in muscles])
+
+
+def test_fiber_lengths_follow_opensims_forward_integration_with_the_arm_locked():
+    """Fibers started 2–5 % off their equilibrium at constant activation relax along dL/dt of :func:`fiber_velocity`
+    as OpenSim's Manager integrates them."""
+    osim = pytest.importorskip("opensim")
+    model, state, muscles = arm26_at_constant_excitation(osim, 1.0)
     mtu = np.array([mu.getLength(state) for mu in muscles])
     start = et.equilibrium_fiber_length(ARM26_MUSCLES, mtu, 0.5).fiber_length * np.array([0.97, 1.03, 0.98, 1.02,
                                                                                           0.95, 1.05])
     for mu, length in zip(muscles, start):
         mu.setFiberLength(state, float(length))
-    manager = osim.Manager(model)
-    manager.setIntegratorAccuracy(1e-10)
-    state.setTime(0.0)
-    manager.initialize(state)
-    manager.integrate(0.5)
-    table = manager.getStatesTable()
-    t = np.array(table.getIndependentColumn())
-    theirs = np.column_stack([table.getDependentColumn(f"/forceset/{mu.getName()}/fiber_length").to_numpy()
-                              for mu in muscles])
+    t, theirs = opensim_fiber_lengths(osim, model, state, muscles, 0.5)
     ours = solve_ivp(lambda _, L: et.fiber_velocity(ARM26_MUSCLES, L, mtu, 0.5), (0.0, 0.5), start, method="LSODA",
                      rtol=1e-11, atol=1e-13, dense_output=True).sol(t).T
     assert np.max(np.abs(theirs - start)) > 5e-3                       # [m]: the fibers moved
     assert np.max(np.abs(ours - theirs)) < 1e-8                         # [m]; 5e-10 measured, the aim is 1e-4
+
+
+def test_fiber_lengths_follow_opensims_forward_integration_with_the_elbow_swinging():
+    """The elbow prescribed as 1 + 0.6 sin(2πt) [rad] for 1 s, the MTU lengths read from OpenSim's paths (wrapping
+    included) inside our right-hand side; both start from OpenSim's equilibrateMuscles."""
+    osim = pytest.importorskip("opensim")
+    model, state, muscles = arm26_at_constant_excitation(osim, osim.Sine(0.6, 2 * math.pi, 0.0, 1.0))
+    elbow, probe = model.getCoordinateSet().get("r_elbow_flex"), osim.State(state)
+
+    def mtu(t):
+        elbow.setValue(probe, 1.0 + 0.6 * math.sin(2 * math.pi * t), False)
+        model.realizePosition(probe)
+        return np.array([mu.getLength(probe) for mu in muscles])
+
+    model.equilibrateMuscles(state)
+    start = np.array([mu.getFiberLength(state) for mu in muscles])
+    t, theirs = opensim_fiber_lengths(osim, model, state, muscles, 1.0)
+    ours = solve_ivp(lambda s, L: et.fiber_velocity(ARM26_MUSCLES, L, mtu(s), 0.5), (0.0, 1.0), start,
+                     method="LSODA", rtol=1e-11, atol=1e-13, dense_output=True).sol(t).T
+    assert np.ptp(theirs, axis=0).min() > 0.015                         # [m]: every fiber swings
+    assert np.max(np.abs(ours - theirs)) < 3e-8                         # [m]; 2.5e-9 measured, the aim is 1e-4
