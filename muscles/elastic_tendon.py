@@ -21,7 +21,7 @@ Its stiffness ``df_T/dε`` is :func:`tendon_stiffness_strain`, its stored energy
 :func:`tendon_energy_strain` (normalised; times F0·l_Ts [N·m] it is OpenSim's ``calcfsefisoPE`` [J]).
 
 - Static equilibrium (f_V = 1, what OpenSim's ``equilibrateMuscles`` solves at zero speeds): (1) solved for L by
-  a bracketing root finder (:func:`equilibrium_fiber_length`).
+  a bracketing root finder (:func:`static_equilibrium`).
 - Fiber velocity: (1) solved for f_V at the state L, then Thelen's inverse force–velocity curve (Eq. 6–7 with
   OpenSim's linear extensions, :func:`muscles.thelen2003.velocity_of_force`) gives ``dL/dt``
   (:func:`fiber_velocity`): the state derivative of a forward simulation.
@@ -159,7 +159,7 @@ def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, ac
 
 
 @dataclass(frozen=True)
-class Equilibrium:
+class StaticEquilibrium:
     """The static equilibrium of fibers and tendons, arrays ``(..., n_muscles)``.
 
     Attributes:
@@ -173,7 +173,7 @@ class Equilibrium:
     at_minimum: np.ndarray
 
 
-def equilibrium_fiber_length(muscles: Thelen2003Arrays, mtu_length, activation) -> Equilibrium:
+def static_equilibrium(muscles: Thelen2003Arrays, mtu_length, activation) -> StaticEquilibrium:
     """The fiber lengths [m] at which the tendons balance the fibers at rest (Eq. (1) with f_V = 1).
 
     ``mtu_length`` l_MT [m] and ``activation`` a [-] broadcast ``(..., n_muscles)``; a is used as given (OpenSim
@@ -189,6 +189,11 @@ def equilibrium_fiber_length(muscles: Thelen2003Arrays, mtu_length, activation) 
       where the rigid-tendon fiber length is, with a compliant one the bracket still holds. Where the fiber's
       force–length slope beats the tendon's (a long compliant tendon near slack, on the descending limb), several
       roots can exist; the one returned is in the bracket, not necessarily OpenSim's Newton's.
+
+    At rest this is OpenSim's ``equilibrateMuscles`` (arm26: within 5e-10 m). With the MTU moving, OpenSim instead
+    shares its lengthening rate between tendon and fiber in the ratio of their stiffnesses and iterates f_V with L
+    (a heuristic of ``Thelen2003Muscle::initMuscleState``), which is not done here: arm26 with the elbow at 3.8 rad/s
+    starts 1.5 mm away from this static equilibrium.
     """
     ml, a = np.broadcast_arrays(np.asarray(mtu_length, dtype=float), np.asarray(activation, dtype=float))
     shape = np.broadcast_shapes(ml.shape, muscles.L0.shape)
@@ -207,7 +212,7 @@ def equilibrium_fiber_length(muscles: Thelen2003Arrays, mtu_length, activation) 
                    *(np.broadcast_to(getattr(muscles, name), shape)[bracketed] for name in _RESIDUAL_COLUMNS))
         L = L.copy()
         L[bracketed] = _root_in_bracket(shortest[bracketed], slack[bracketed], columns)
-    return Equilibrium(fiber_length=L, at_minimum=at_minimum)
+    return StaticEquilibrium(fiber_length=L, at_minimum=at_minimum)
 
 
 def _root_in_bracket(low, high, columns):

@@ -112,7 +112,7 @@ def test_a_thelen_tendon_refuses_a_non_positive_parameter_naming_it(field):
 @pytest.mark.parametrize("activation", [0.0, 1e-6, 0.01, 0.2, 1.0])
 def test_equilibrium_residual_is_below_1e_9_newton_on_a_grid_of_lengths(activation):
     ml = mtu_grid(MUSCLES)
-    eq = et.equilibrium_fiber_length(MUSCLES, ml, activation)
+    eq = et.static_equilibrium(MUSCLES, ml, activation)
     assert not eq.at_minimum.any()
     residual = et.equilibrium_residual(MUSCLES, eq.fiber_length, ml, activation)
     assert np.max(np.abs(residual)) < 1e-9
@@ -124,7 +124,7 @@ def test_equilibrium_residual_is_below_1e_9_newton_on_a_grid_of_lengths(activati
 def test_equilibrium_solves_each_muscle_and_frame_as_a_scalar_brent_search_would():
     ml = mtu_grid(MUSCLES, n=7)
     a = np.linspace(0.01, 1.0, 7)[:, None]
-    eq = et.equilibrium_fiber_length(MUSCLES, ml, a)
+    eq = et.static_equilibrium(MUSCLES, ml, a)
     for i, j in np.ndindex(ml.shape):
         one = th.Thelen2003Arrays(**{k: v[j:j + 1] for k, v in vars(MUSCLES).items()})
         low = float(th.minimum_fiber_length(one.L0, one.pennation, one.maximum_pennation_angle)[0])
@@ -141,7 +141,7 @@ def test_equilibrium_solves_each_muscle_and_frame_as_a_scalar_brent_search_would
 
 def test_at_a_slack_tendon_the_unactivated_fiber_takes_the_whole_length():
     ml = MUSCLES.tendon_length + 0.8 * MUSCLES.L0 * np.cos(MUSCLES.pennation)   # fibers below L0: no passive force
-    eq = et.equilibrium_fiber_length(MUSCLES, ml, 0.0)
+    eq = et.static_equilibrium(MUSCLES, ml, 0.0)
     assert eq.fiber_length == pytest.approx(MUSCLES.fiber_length(ml), rel=1e-15)
     assert et.tendon_length(MUSCLES, eq.fiber_length, ml) == pytest.approx(MUSCLES.tendon_length, rel=1e-14)
 
@@ -149,7 +149,7 @@ def test_at_a_slack_tendon_the_unactivated_fiber_takes_the_whole_length():
 def test_an_activated_fiber_stretches_its_tendon_by_the_force_it_makes():
     ml = MUSCLES.tendon_length + MUSCLES.L0 * np.cos(MUSCLES.pennation)
     rigid = MUSCLES.fiber_length(ml)
-    eq = et.equilibrium_fiber_length(MUSCLES, ml, 1.0)
+    eq = et.static_equilibrium(MUSCLES, ml, 1.0)
     assert np.all(eq.fiber_length < rigid)                              # the tendon took some of the length
     force = MUSCLES.F0 * th.tendon_force_strain(et.tendon_length(MUSCLES, eq.fiber_length, ml)
                                                 / MUSCLES.tendon_length - 1.0, MUSCLES.FmaxTendonStrain)
@@ -159,7 +159,7 @@ def test_an_activated_fiber_stretches_its_tendon_by_the_force_it_makes():
 def test_a_stiff_tendon_leaves_the_fiber_at_its_rigid_tendon_length():
     stiff = th.Thelen2003Arrays(**{**vars(MUSCLES), "FmaxTendonStrain": np.full(9, 1e-9)})
     ml = stiff.tendon_length + np.linspace(0.3, 1.5, 11)[:, None] * stiff.L0 * np.cos(stiff.pennation)
-    eq = et.equilibrium_fiber_length(stiff, ml, 0.7)        # f_T < 2: the tendons stretch by < 2e-9 l_Ts
+    eq = et.static_equilibrium(stiff, ml, 0.7)        # f_T < 2: the tendons stretch by < 2e-9 l_Ts
     rigid = stiff.fiber_length(ml)
     assert np.max(np.abs(eq.fiber_length - rigid) / stiff.L0) < 1e-7   # ε0·l_Ts·f_T/L0 ≲ 1e-8
     # the residual is at the float resolution of the lengths: one ulp of l_MT times the tendon's stiffness [N/m]
@@ -171,7 +171,7 @@ def test_a_fiber_stronger_than_its_tendon_even_at_its_minimum_length_is_held_the
     shortest = th.minimum_fiber_length(MUSCLES.L0, MUSCLES.pennation, MUSCLES.maximum_pennation_angle)
     too_short = MUSCLES.tendon_length + 0.5 * shortest * np.cos(MUSCLES.maximum_pennation_angle)
     barely = MUSCLES.tendon_length * (1 + 1e-6) + shortest * np.cos(MUSCLES.maximum_pennation_angle)
-    eq = et.equilibrium_fiber_length(MUSCLES, np.stack([too_short, barely]), 1.0)
+    eq = et.static_equilibrium(MUSCLES, np.stack([too_short, barely]), 1.0)
     assert eq.at_minimum.all()
     assert eq.fiber_length == pytest.approx(np.stack([shortest, shortest]), rel=1e-15)
     assert np.all(et.equilibrium_residual(MUSCLES, eq.fiber_length, barely, 1.0) > 0)   # the fiber wins
@@ -191,7 +191,7 @@ def lengthening(rate, activation, duration):
     def mtu(t):
         return start + rate * np.asarray(t)[..., None]
 
-    L0 = et.equilibrium_fiber_length(m, start, activation).fiber_length
+    L0 = et.static_equilibrium(m, start, activation).fiber_length
     solution = solve_ivp(lambda t, L: et.fiber_velocity(m, L, mtu(t), activation), (0.0, duration), L0,
                          method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
     assert solution.success
@@ -202,7 +202,7 @@ def test_a_fiber_in_static_equilibrium_does_not_move():
     m = ARM26_MUSCLES
     ml = mtu_grid(m, n=9)
     for a in (0.01, 0.3, 1.0):
-        eq = et.equilibrium_fiber_length(m, ml, a)
+        eq = et.static_equilibrium(m, ml, a)
         # [m/s]: the residual's float noise over a·f_L (small at a = 0.01 on a long fiber) and the curve's slope
         assert np.max(np.abs(et.fiber_velocity(m, eq.fiber_length, ml, a))) < 1e-12
 
@@ -223,8 +223,8 @@ def test_a_slow_lengthening_moves_the_fiber_as_the_static_equilibrium_moves():
     m, a, rate = ARM26_MUSCLES, 0.5, 1e-4
     L, mtu = lengthening(rate, a, 0.8)
     t, h = np.linspace(0.5, 0.7, 5), 1e-3                               # after > 10 fiber-tendon time constants
-    static = (et.equilibrium_fiber_length(m, mtu(t + h), a).fiber_length
-              - et.equilibrium_fiber_length(m, mtu(t - h), a).fiber_length) / (2 * h)
+    static = (et.static_equilibrium(m, mtu(t + h), a).fiber_length
+              - et.static_equilibrium(m, mtu(t - h), a).fiber_length) / (2 * h)
     assert np.max(np.abs(et.fiber_velocity(m, L(t).T, mtu(t), a) / static - 1.0)) < 1e-4
 
 
@@ -240,7 +240,7 @@ def test_the_tendon_velocity_is_the_rate_of_the_tendon_length():
 def test_an_overstretched_tendon_lengthens_the_fiber_and_an_unloaded_one_lets_it_shorten():
     m, a = ARM26_MUSCLES, 0.4
     ml = m.tendon_length + m.L0 * np.cos(m.pennation)
-    L = et.equilibrium_fiber_length(m, ml, a).fiber_length
+    L = et.static_equilibrium(m, ml, a).fiber_length
     assert np.all(et.fiber_velocity(m, L, ml + 1e-3, a) > 0.0)
     assert np.all(et.fiber_velocity(m, L, ml - 1e-3, a) < 0.0)
 
@@ -256,7 +256,7 @@ def test_a_fiber_at_its_minimum_length_does_not_shorten_further_but_may_lengthen
 def test_activation_below_the_minimum_moves_the_fiber_as_the_minimum_activation_does():
     m = ARM26_MUSCLES
     ml = m.tendon_length + m.L0 * np.cos(m.pennation)
-    L = et.equilibrium_fiber_length(m, ml, 0.2).fiber_length
+    L = et.static_equilibrium(m, ml, 0.2).fiber_length
     assert np.array_equal(et.fiber_velocity(m, L, ml, 0.0), et.fiber_velocity(m, L, ml, m.minimum_activation))
 
 
@@ -265,7 +265,7 @@ def test_activation_below_the_minimum_moves_the_fiber_as_the_minimum_activation_
 def test_muscle_analysis_is_consistent_with_the_equilibrium_and_the_tendon():
     m, a = ARM26_MUSCLES, 0.6
     ml = mtu_grid(m, n=5)
-    eq = et.equilibrium_fiber_length(m, ml, a)
+    eq = et.static_equilibrium(m, ml, a)
     out = et.muscle_analysis(m, eq.fiber_length, ml, 0.02, a)
     assert out.fiber_velocity == pytest.approx(np.zeros_like(ml), abs=1e-12)
     assert out.tendon_velocity == pytest.approx(np.full_like(ml, 0.02), abs=1e-12)     # the tendon takes it all
@@ -345,7 +345,7 @@ def test_static_equilibrium_matches_opensims_equilibrate_muscles_on_arm26(arm26)
     mtu, activation = np.array(mtu), np.array(activation)[:, None]
     theirs = {n: np.array(v) for n, v in theirs.items()}
     assert theirs["tendon_strain"].max() > 0.05 and theirs["passive_fiber_force"].max() > 1000.0   # a real range
-    eq = et.equilibrium_fiber_length(ours, mtu, activation)
+    eq = et.static_equilibrium(ours, mtu, activation)
     assert not eq.at_minimum.any()
     # OpenSim's Newton stops at a residual of 1e-8·F0 [N]; ours is at the float resolution
     assert np.all(np.abs(et.equilibrium_residual(ours, theirs["fiber_length"], mtu, activation)) <= 1e-8 * ours.F0)
@@ -368,7 +368,7 @@ def test_muscle_analysis_equals_opensims_out_of_equilibrium_with_the_arm_moving(
         model.realizeVelocity(state)
         mtu = np.array([mu.getLength(state) for mu in muscles])
         rate = np.array([mu.getLengtheningSpeed(state) for mu in muscles])
-        L = et.equilibrium_fiber_length(ours, mtu, max(a, 0.01)).fiber_length * rng.uniform(0.99, 1.01, 6)
+        L = et.static_equilibrium(ours, mtu, max(a, 0.01)).fiber_length * rng.uniform(0.99, 1.01, 6)
         for mu, length in zip(muscles, L):
             mu.setFiberLength(state, float(length))
         model.realizeDynamics(state)
@@ -437,7 +437,7 @@ def test_fiber_lengths_follow_opensims_forward_integration_with_the_arm_locked()
     osim = pytest.importorskip("opensim")
     model, state, muscles = arm26_at_constant_excitation(osim, 1.0)
     mtu = np.array([mu.getLength(state) for mu in muscles])
-    start = et.equilibrium_fiber_length(ARM26_MUSCLES, mtu, 0.5).fiber_length * np.array([0.97, 1.03, 0.98, 1.02,
+    start = et.static_equilibrium(ARM26_MUSCLES, mtu, 0.5).fiber_length * np.array([0.97, 1.03, 0.98, 1.02,
                                                                                           0.95, 1.05])
     for mu, length in zip(muscles, start):
         mu.setFiberLength(state, float(length))
