@@ -21,7 +21,8 @@ Its stiffness ``df_T/dε`` is :func:`tendon_stiffness_strain`, its stored energy
 :func:`tendon_energy_strain` (normalised; times F0·l_Ts [N·m] it is OpenSim's ``calcfsefisoPE`` [J]).
 
 - Static equilibrium (f_V = 1, what OpenSim's ``equilibrateMuscles`` solves at zero speeds): (1) solved for L by
-  a bracketing root finder (:func:`static_equilibrium`).
+  a bracketing root finder (:func:`static_equilibrium`); with the MTU moving, OpenSim's initial equilibrium, whose
+  f_V comes from the MTU rate shared out by the fiber and tendon stiffnesses (:func:`initial_equilibrium`).
 - Fiber velocity: (1) solved for f_V at the state L, then Thelen's inverse force–velocity curve (Eq. 6–7 with
   OpenSim's linear extensions, :func:`muscles.thelen2003.velocity_of_force`) gives ``dL/dt``
   (:func:`fiber_velocity`): the state derivative of a forward simulation.
@@ -45,6 +46,7 @@ from muscles.thelen2003 import (
     TOE_SHAPE,
     Thelen2003Arrays,
     active_force_length,
+    force_velocity,
     minimum_fiber_length,
     passive_force_length,
     pennation_angle,
@@ -147,23 +149,24 @@ def tendon_length(muscles: Thelen2003Arrays, fiber_length, mtu_length):
     return np.asarray(mtu_length, dtype=float) - L * np.cos(muscles.pennation_angle(L))
 
 
-def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, force_velocity=1.0):
+def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, fv=1.0):
     """(a f_L f_V + f_PE) F0 cos α − F0 f_T(ε) [N]: the fiber force along the tendon less the tendon force.
 
-    Zero at equilibrium, Eq. (1) of the module; ``activation`` a [-] as given (not clamped), ``force_velocity`` f_V
-    [-] (1: static). Arguments broadcast ``(..., n_muscles)``; fiber lengths at or below L_min give α = α_max.
+    Zero at equilibrium, Eq. (1) of the module; ``activation`` a [-] as given (not clamped), ``fv`` the
+    force–velocity multiplier f_V [-] (1: static). Arguments broadcast ``(..., n_muscles)``; fiber lengths at or
+    below L_min give α = α_max.
     """
-    active = np.asarray(activation, dtype=float) * force_velocity
+    active = np.asarray(activation, dtype=float) * fv
     return _residual_of_columns(np.asarray(fiber_length, dtype=float), np.asarray(mtu_length, dtype=float), active,
                                 *(getattr(muscles, name) for name in _RESIDUAL_COLUMNS))
 
 
 @dataclass(frozen=True)
-class StaticEquilibrium:
-    """The static equilibrium of fibers and tendons, arrays ``(..., n_muscles)``.
+class FiberEquilibrium:
+    """The equilibrium of fibers and tendons, arrays ``(..., n_muscles)``.
 
     Attributes:
-        fiber_length: L [m], the root of Eq. (1) with f_V = 1, or L_min where ``at_minimum`` is True.
+        fiber_length: L [m], the root of Eq. (1), or L_min where ``at_minimum`` is True.
         at_minimum: True where no equilibrium exists above the minimum fiber length L_min (the fiber pulls harder
             than the tendon even at L_min, or the MTU is shorter than l_Ts + L_min cos α_max): the fiber is held at
             L_min, as OpenSim holds it ("fiber at its lower bound").
@@ -173,7 +176,7 @@ class StaticEquilibrium:
     at_minimum: np.ndarray
 
 
-def static_equilibrium(muscles: Thelen2003Arrays, mtu_length, activation) -> StaticEquilibrium:
+def static_equilibrium(muscles: Thelen2003Arrays, mtu_length, activation) -> FiberEquilibrium:
     """The fiber lengths [m] at which the tendons balance the fibers at rest (Eq. (1) with f_V = 1).
 
     ``mtu_length`` l_MT [m] and ``activation`` a [-] broadcast ``(..., n_muscles)``; a is used as given (OpenSim
@@ -190,37 +193,54 @@ def static_equilibrium(muscles: Thelen2003Arrays, mtu_length, activation) -> Sta
       force–length slope beats the tendon's (a long compliant tendon near slack, on the descending limb), several
       roots can exist; the one returned is in the bracket, not necessarily OpenSim's Newton's.
 
-    At rest this is OpenSim's ``equilibrateMuscles`` (arm26: within 5e-10 m). With the MTU moving, OpenSim instead
-    shares its lengthening rate between tendon and fiber in the ratio of their stiffnesses and iterates f_V with L
-    (a heuristic of ``Thelen2003Muscle::initMuscleState``), which is not done here: arm26 with the elbow at 3.8 rad/s
-    starts 1.5 mm away from this static equilibrium.
+    At rest this is OpenSim's ``equilibrateMuscles`` (arm26: within 5e-10 m); with the MTU moving, OpenSim's is
+    :func:`initial_equilibrium`.
     """
-    ml, a = np.broadcast_arrays(np.asarray(mtu_length, dtype=float), np.asarray(activation, dtype=float))
-    shape = np.broadcast_shapes(ml.shape, muscles.L0.shape)
-    ml, a = np.broadcast_to(ml, shape), np.broadcast_to(a, shape)
+    return _equilibrium(muscles, _residual_of_columns, (mtu_length, activation), _RESIDUAL_COLUMNS)
+
+
+def initial_equilibrium(muscles: Thelen2003Arrays, mtu_length, mtu_rate, activation) -> FiberEquilibrium:
+    """The fiber lengths [m] at which OpenSim's ``equilibrateMuscles`` starts a moving MTU (``Thelen2003Muscle::
+    initMuscleState``): Eq. (1) with the f_V of a fiber velocity shared out by stiffness.
+
+    OpenSim's heuristic shares the MTU lengthening rate ``dl_MT/dt`` [m/s] between the tendon and the fiber as
+    springs in series: ``dl_T/dt = K_M/(K_M + K_T)·dl_MT/dt`` (all of it to the tendon when it is slack or when
+    K_M + K_T vanishes), with K_T = dF_T/dl_T and K_M the fiber's stiffness along the tendon at its current f_V,
+    ``K_M = (dF_M/dL cos α + F_M dcos α/dL) cos α``; then ``dL/dt = (dl_MT/dt − dl_T/dt) cos α`` and f_V is
+    Thelen's force–velocity at that velocity (:func:`muscles.thelen2003.force_velocity`). OpenSim updates f_V once
+    per Newton step; here f_V is that fixed point at each L (:func:`_shared_force_velocity`), and L the root of
+    Eq. (1) bracketed as in :func:`static_equilibrium` (at a slack tendon the fiber takes none of the rate, f_V = 1,
+    so the slack end of the bracket is the static one's). ``mtu_rate`` = 0 gives :func:`static_equilibrium`.
+    Arguments broadcast ``(..., n_muscles)``; a is used as given.
+    """
+    return _equilibrium(muscles, _moving_residual_of_columns, (mtu_length, mtu_rate, activation), _MOVING_COLUMNS)
+
+
+def _equilibrium(muscles: Thelen2003Arrays, residual, states, names) -> FiberEquilibrium:
+    """The bracketing of :func:`static_equilibrium` for the elementwise ``residual(L, l_MT, *other states,
+    *parameter columns)``: ``states`` (l_MT first) broadcast with the parameters named ``names``."""
+    shape = np.broadcast_shapes(*(np.shape(x) for x in states), muscles.L0.shape)
+    columns = (*(np.broadcast_to(np.asarray(x, dtype=float), shape) for x in states),
+               *(np.broadcast_to(getattr(muscles, name), shape) for name in names))
     shortest = np.broadcast_to(minimum_fiber_length(muscles.L0, muscles.pennation, muscles.maximum_pennation_angle),
                                shape)
-    slack = rigid_tendon_fiber_length(ml, muscles.tendon_length, muscles.L0, muscles.pennation,
+    slack = rigid_tendon_fiber_length(columns[0], muscles.tendon_length, muscles.L0, muscles.pennation,
                                       muscles.maximum_pennation_angle)
-    high = equilibrium_residual(muscles, slack, ml, a)
-    low = equilibrium_residual(muscles, shortest, ml, a)
+    high, low = residual(slack, *columns), residual(shortest, *columns)
     at_minimum = (slack <= shortest) | ((low >= 0.0) & (high > 0.0))
     bracketed = ~at_minimum & (high > 0.0)
     L = np.where(at_minimum, shortest, slack)
     if np.any(bracketed):
-        columns = (ml[bracketed], a[bracketed],
-                   *(np.broadcast_to(getattr(muscles, name), shape)[bracketed] for name in _RESIDUAL_COLUMNS))
-        L = L.copy()
-        L[bracketed] = _root_in_bracket(shortest[bracketed], slack[bracketed], columns)
-    return StaticEquilibrium(fiber_length=L, at_minimum=at_minimum)
+        L[bracketed] = _root_in_bracket(residual, shortest[bracketed], slack[bracketed],
+                                        tuple(c[bracketed] for c in columns))
+    return FiberEquilibrium(fiber_length=L, at_minimum=at_minimum)
 
 
-def _root_in_bracket(low, high, columns):
-    """The root of :func:`_residual_of_columns` in [low, high] (a sign change there): Chandrupatla's method to a
+def _root_in_bracket(residual, low, high, columns):
+    """The root of ``residual(L, *columns)`` in [low, high] (a sign change there): Chandrupatla's method to a
     bracket 4 ulp wide, then one secant step inside that bracket, keeping whichever of the three has the smaller
     residual (the secant puts the residual at the float resolution of the tendon force)."""
-    result = elementwise.find_root(_residual_of_columns, (low, high), args=columns,
-                                   tolerances={"xatol": 0.0, "fatol": 0.0})
+    result = elementwise.find_root(residual, (low, high), args=columns, tolerances={"xatol": 0.0, "fatol": 0.0})
     if not np.all(result.success):      # cannot happen on a valid bracket of a finite residual: say so if it does
         raise ArithmeticError(f"fiber equilibrium: the bracketing root finder stopped with status "
                               f"{sorted(set(result.status[~result.success].tolist()))}")
@@ -229,12 +249,13 @@ def _root_in_bracket(low, high, columns):
         secant = np.clip(xl - fl * (xr - xl) / (fr - fl), np.minimum(xl, xr), np.maximum(xl, xr))
     secant = np.where(np.isfinite(secant), secant, xl)
     candidates = np.stack([xl, xr, secant])
-    residuals = np.abs(np.stack([fl, fr, _residual_of_columns(secant, *columns)]))
+    residuals = np.abs(np.stack([fl, fr, residual(secant, *columns)]))
     return np.take_along_axis(candidates, np.argmin(residuals, axis=0)[None], axis=0)[0]
 
 
 _RESIDUAL_COLUMNS = ("F0", "L0", "tendon_length", "pennation", "maximum_pennation_angle", "FmaxTendonStrain",
                      "FmaxMuscleStrain", "KshapeActive", "KshapePassive")
+_MOVING_COLUMNS = _RESIDUAL_COLUMNS + ("Ldot0", "Af", "Flen", "fv_linear_extrap_threshold")
 
 
 def _residual_of_columns(L, ml, a, F0, L0, tendon_slack, pennation, maximum_pennation, FmaxTendonStrain,
@@ -246,6 +267,63 @@ def _residual_of_columns(L, ml, a, F0, L0, tendon_slack, pennation, maximum_penn
     fiber = a * active_force_length(l_norm, KshapeActive) + passive_force_length(l_norm, FmaxMuscleStrain,
                                                                                  KshapePassive)
     return F0 * (fiber * cos - _tendon_force_strain((ml - L * cos) / tendon_slack - 1.0, FmaxTendonStrain))
+
+
+def shared_force_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, mtu_rate, activation):
+    """f_V [-] of OpenSim's initial-equilibrium heuristic (see :func:`initial_equilibrium`) at fiber lengths [m], MTU
+    lengths [m] and rates [m/s] and activations a [-] (as given), ``(..., n_muscles)``: the force–velocity multiplier
+    of the fiber velocity that the tendon and fiber stiffnesses share out."""
+    states = (fiber_length, mtu_length, mtu_rate, activation)
+    shape = np.broadcast_shapes(*(np.shape(x) for x in states), muscles.L0.shape)
+    return _shared_force_velocity(*(np.broadcast_to(np.asarray(x, dtype=float), shape) for x in states),
+                                  *(np.broadcast_to(getattr(muscles, name), shape) for name in _MOVING_COLUMNS))
+
+
+def _moving_residual_of_columns(L, ml, ml_rate, a, *columns):
+    """:func:`_residual_of_columns` with f_V = :func:`_shared_force_velocity` (``columns``: _MOVING_COLUMNS)."""
+    fv = _shared_force_velocity(L, ml, ml_rate, a, *columns)
+    return _residual_of_columns(L, ml, a * fv, *columns[:len(_RESIDUAL_COLUMNS)])
+
+
+SHARED_VELOCITY_ITERATIONS = 60
+"""Fixed-point iterations of :func:`_shared_force_velocity`: its f_V stops changing (1 ulp) within 40 on arm26 and
+the test muscles, fibers ±10 % off equilibrium and MTU rates up to 0.5 m/s; the last change is checked."""
+
+_SIGNIFICANT = np.finfo(float).eps ** 0.875
+"""SimTK::SignificantReal (eps^(7/8) ≈ 2e-14): below it OpenSim takes a sum of stiffnesses [N/m] for zero."""
+
+
+def _shared_force_velocity(L, ml, ml_rate, a, F0, L0, tendon_slack, pennation, maximum_pennation, FmaxTendonStrain,
+                           FmaxMuscleStrain, KshapeActive, KshapePassive, Ldot0, Af, Flen, threshold):
+    """f_V [-] of OpenSim's initial-equilibrium heuristic at fiber length L (see :func:`initial_equilibrium`): the
+    fixed point of ``f_V ← f_V(dL/dt(K_M(f_V)))``, iterated from f_V = 1 (where dl_MT/dt = 0 it stays 1)."""
+    height = L0 * np.sin(pennation)
+    cos = np.cos(pennation_angle(L, L0, pennation, maximum_pennation))
+    tl = ml - L * cos
+    l_norm = L / L0
+    f_l = active_force_length(l_norm, KshapeActive)
+    df_l = -2.0 * (l_norm - 1.0) / KshapeActive * f_l                                    # df_L/dl̃
+    stretch = np.maximum(l_norm - 1.0, 0.0)
+    f_pe = passive_force_length(l_norm, FmaxMuscleStrain, KshapePassive)
+    df_pe = np.where(l_norm > 1.0, KshapePassive / FmaxMuscleStrain * np.exp(KshapePassive * stretch
+                                                                              / FmaxMuscleStrain)
+                     / np.expm1(KshapePassive), 0.0)                                      # df_PE/dl̃
+    with np.errstate(divide="ignore", invalid="ignore"):        # dcos α/dL = h²/(L³ cos α); 0 for α0 = 0
+        dcos = np.where(height > 0.0, height * height / (L * L * L * np.sqrt(1.0 - (height / L) ** 2)), 0.0)
+    k_tendon = F0 / tendon_slack * tendon_stiffness_strain(tl / tendon_slack - 1.0, FmaxTendonStrain)
+    taut = tl > tendon_slack
+    fv = previous = np.ones_like(L)
+    for _ in range(SHARED_VELOCITY_ITERATIONS):
+        previous = fv
+        k_fiber = (F0 / L0 * (a * fv * df_l + df_pe) * cos + F0 * (a * f_l * fv + f_pe) * dcos) * cos
+        total = k_fiber + k_tendon
+        share = np.where(taut & (np.abs(total) > _SIGNIFICANT), k_fiber / np.where(total == 0.0, 1.0, total), 1.0)
+        fiber_rate = cos * (ml_rate - share * ml_rate)
+        fv = force_velocity(fiber_rate / Ldot0, a, Af, Flen, threshold)
+    if np.any(np.abs(fv - previous) > 1e-12):
+        raise ArithmeticError("initial fiber equilibrium: the stiffness-shared force-velocity multiplier did not "
+                              f"converge in {SHARED_VELOCITY_ITERATIONS} iterations")
+    return fv
 
 
 # --------------------------------------------------------------------------- fiber velocity

@@ -31,6 +31,7 @@ EXTREMES = [MuscleParameters("stiff", 1000.0, 0.1, 0.005, 0.0, Ldot0=1.0),      
             MuscleParameters("compliant", 3000.0, 0.04, 0.4, 0.4, Ldot0=0.4),      # tendon 10 fibers, pennated
             MuscleParameters("pennated", 500.0, 0.05, 0.2, 0.5, Ldot0=0.5)]
 MUSCLES = th.thelen2003_arrays(ARM26 + EXTREMES, [ARM26_CURVES] * 6 + [th.Thelen2003Parameters()] * 3)
+ARM26_MUSCLES = th.thelen2003_arrays(ARM26, [ARM26_CURVES] * 6)
 
 
 def mtu_grid(muscles, n=60):
@@ -177,9 +178,26 @@ def test_a_fiber_stronger_than_its_tendon_even_at_its_minimum_length_is_held_the
     assert np.all(et.equilibrium_residual(MUSCLES, eq.fiber_length, barely, 1.0) > 0)   # the fiber wins
 
 
-# --------------------------------------------------------------------------- fiber velocity
+def test_the_initial_equilibrium_of_a_still_mtu_is_the_static_equilibrium():
+    ml = mtu_grid(MUSCLES, n=11)
+    for a in (0.0, 0.01, 0.5, 1.0):
+        still = et.initial_equilibrium(MUSCLES, ml, 0.0, a)
+        static = et.static_equilibrium(MUSCLES, ml, a)
+        assert np.array_equal(still.fiber_length, static.fiber_length)
+        assert np.array_equal(still.at_minimum, static.at_minimum)
 
-ARM26_MUSCLES = th.thelen2003_arrays(ARM26, [ARM26_CURVES] * 6)
+
+def test_the_initial_equilibrium_of_a_moving_mtu_balances_the_tendon_at_the_shared_fiber_velocity():
+    m = ARM26_MUSCLES
+    ml = mtu_grid(m, n=11)
+    rate = np.linspace(-0.4, 0.4, 11)[:, None] * np.ones(6)                                # [m/s]
+    eq = et.initial_equilibrium(m, ml, rate, 0.5)
+    fv = et.shared_force_velocity(m, eq.fiber_length, ml, rate, 0.5)
+    assert np.max(np.abs(et.equilibrium_residual(m, eq.fiber_length, ml, 0.5, fv))) < 1e-9     # [N]
+    assert fv[rate > 0].min() > 1.0 and fv[rate < 0].max() < 1.0       # lengthening: eccentric; shortening: concentric
+
+
+# --------------------------------------------------------------------------- fiber velocity
 
 
 def lengthening(rate, activation, duration):
@@ -357,6 +375,25 @@ def test_static_equilibrium_matches_opensims_equilibrate_muscles_on_arm26(arm26)
         assert np.all(np.abs(getattr(out, n) - theirs[n]) <= 3e-8 * ours.F0), n
 
 
+def test_initial_equilibrium_matches_opensims_equilibrate_muscles_with_the_arm_moving(arm26):
+    model, state, muscles, ours = arm26
+    rng = np.random.default_rng(5)
+    worst_static = 0.0
+    for _ in range(30):
+        set_pose(model, state, rng.uniform(-0.5, 1.6), rng.uniform(0.0, 2.0), rng.uniform(-4, 4), rng.uniform(-4, 4))
+        a = rng.choice([0.01, 0.1, 0.5, 1.0])
+        for mu in muscles:
+            mu.setActivation(state, a)
+        model.equilibrateMuscles(state)
+        model.realizeVelocity(state)
+        mtu = np.array([mu.getLength(state) for mu in muscles])
+        rate = np.array([mu.getLengtheningSpeed(state) for mu in muscles])
+        theirs = np.array([mu.getFiberLength(state) for mu in muscles])
+        assert et.initial_equilibrium(ours, mtu, rate, a).fiber_length == pytest.approx(theirs, abs=1e-8)   # [m]
+        worst_static = max(worst_static, np.max(np.abs(et.static_equilibrium(ours, mtu, a).fiber_length - theirs)))
+    assert worst_static > 1e-3                                          # [m]: the MTU rate matters
+
+
 def test_muscle_analysis_equals_opensims_out_of_equilibrium_with_the_arm_moving(arm26):
     model, state, muscles, ours = arm26
     rng = np.random.default_rng(3)
@@ -450,7 +487,7 @@ def test_fiber_lengths_follow_opensims_forward_integration_with_the_arm_locked()
 
 def test_fiber_lengths_follow_opensims_forward_integration_with_the_elbow_swinging():
     """The elbow prescribed as 1 + 0.6 sin(2πt) [rad] for 1 s, the MTU lengths read from OpenSim's paths (wrapping
-    included) inside our right-hand side; both start from OpenSim's equilibrateMuscles."""
+    included) inside our right-hand side; ours starts from :func:`initial_equilibrium` (the elbow at 3.8 rad/s)."""
     osim = pytest.importorskip("opensim")
     model, state, muscles = arm26_at_constant_excitation(osim, osim.Sine(0.6, 2 * math.pi, 0.0, 1.0))
     elbow, probe = model.getCoordinateSet().get("r_elbow_flex"), osim.State(state)
@@ -460,8 +497,11 @@ def test_fiber_lengths_follow_opensims_forward_integration_with_the_elbow_swingi
         model.realizePosition(probe)
         return np.array([mu.getLength(probe) for mu in muscles])
 
+    model.realizeVelocity(state)
+    rate = np.array([mu.getLengtheningSpeed(state) for mu in muscles])
+    start = et.initial_equilibrium(ARM26_MUSCLES, mtu(0.0), rate, 0.5).fiber_length
     model.equilibrateMuscles(state)
-    start = np.array([mu.getFiberLength(state) for mu in muscles])
+    assert start == pytest.approx(np.array([mu.getFiberLength(state) for mu in muscles]), abs=1e-8)    # [m]
     t, theirs = opensim_fiber_lengths(osim, model, state, muscles, 1.0)
     ours = solve_ivp(lambda s, L: et.fiber_velocity(ARM26_MUSCLES, L, mtu(s), 0.5), (0.0, 1.0), start,
                      method="LSODA", rtol=1e-11, atol=1e-13, dense_output=True).sol(t).T
