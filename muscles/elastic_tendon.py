@@ -29,7 +29,10 @@ Its stiffness ``df_T/dε`` is :func:`tendon_stiffness_strain`, its stored energy
 - :func:`muscle_analysis`: what OpenSim's MuscleAnalysis reports, per frame and muscle.
 
 Everything is numpy/scipy and broadcasts ``(..., n_muscles)`` states against the ``(n_muscles,)`` parameters of a
-:class:`muscles.thelen2003.Thelen2003Arrays` (whose ``tendon_length`` is the tendon slack length l_Ts).
+:class:`muscles.thelen2003.Thelen2003Arrays` (whose ``tendon_length`` is the tendon slack length l_Ts). The functions
+of states check them (lengths finite and >= 0 [m], rates finite [m/s], activations in [0, 1], shapes that broadcast)
+and raise :class:`~muscles.arguments.ArgumentError` naming the argument; ``check=False`` skips the checks, for a
+caller that checked once (an integrator's right-hand side): a bad argument then gives a wrong number, not an error.
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import elementwise
 
-from muscles.arguments import positive
+from muscles.arguments import ArgumentError, fraction, non_negative, positive, real
 from muscles.thelen2003 import (
     TOE_FORCE,
     TOE_SHAPE,
@@ -143,22 +146,51 @@ class ThelenTendon:
 
 # --------------------------------------------------------------------------- geometry and equilibrium
 
-def tendon_length(muscles: Thelen2003Arrays, fiber_length, mtu_length):
+_STATE_CHECKS = {"fiber_length": lambda f, n, x: non_negative(f, n, x, "[m]"),
+                 "mtu_length": lambda f, n, x: non_negative(f, n, x, "[m]"),
+                 "mtu_rate": lambda f, n, x: real(f, n, x, unit="[m/s]"),
+                 "fiber_velocity": lambda f, n, x: real(f, n, x, unit="[m/s]"),
+                 "activation": fraction,
+                 "fv": lambda f, n, x: real(f, n, x, unit="[-]")}
+"""How each state argument is checked (:mod:`muscles.arguments`): lengths finite and >= 0, rates and f_V finite,
+activations in [0, 1]."""
+
+
+def _states(function: str, muscles, check: bool, **states):
+    """The ``states`` (name → value) as float arrays; with ``check``, first :class:`ArgumentError` for ``muscles``
+    that is not a :class:`Thelen2003Arrays`, a value outside its domain, or shapes that do not broadcast with the
+    ``(n_muscles,)`` parameters."""
+    if not check:
+        return [np.asarray(x, dtype=float) for x in states.values()]
+    if not isinstance(muscles, Thelen2003Arrays):
+        raise ArgumentError(function, "muscles", "must be a Thelen2003Arrays", type(muscles).__name__)
+    arrays = [_STATE_CHECKS[name](function, name, value) for name, value in states.items()]
+    try:
+        np.broadcast_shapes(*(np.shape(x) for x in arrays), muscles.L0.shape)
+    except ValueError:
+        shapes = ", ".join(f"{n} {np.shape(x)}" for n, x in zip(states, arrays))
+        raise ArgumentError(function, "/".join(states), f"have shapes that do not broadcast with the "
+                            f"{muscles.L0.shape[0]} muscles' parameters ({shapes})") from None
+    return [np.asarray(x, dtype=float) for x in arrays]
+
+
+def tendon_length(muscles: Thelen2003Arrays, fiber_length, mtu_length, *, check: bool = True):
     """l_T = l_MT − L cos α [m] (fixed-width pennation) at fiber lengths and MTU lengths ``(..., n_muscles)`` [m]."""
-    L = np.asarray(fiber_length, dtype=float)
-    return np.asarray(mtu_length, dtype=float) - L * np.cos(muscles.pennation_angle(L))
+    L, ml = _states("tendon_length", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length)
+    return ml - L * np.cos(muscles.pennation_angle(L))
 
 
-def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, fv=1.0):
+def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, fv=1.0, *,
+                         check: bool = True):
     """(a f_L f_V + f_PE) F0 cos α − F0 f_T(ε) [N]: the fiber force along the tendon less the tendon force.
 
     Zero at equilibrium, Eq. (1) of the module; ``activation`` a [-] as given (not clamped), ``fv`` the
     force–velocity multiplier f_V [-] (1: static). Arguments broadcast ``(..., n_muscles)``; fiber lengths at or
     below L_min give α = α_max.
     """
-    active = np.asarray(activation, dtype=float) * fv
-    return _residual_of_columns(np.asarray(fiber_length, dtype=float), np.asarray(mtu_length, dtype=float), active,
-                                *(getattr(muscles, name) for name in _RESIDUAL_COLUMNS))
+    L, ml, a, fv = _states("equilibrium_residual", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length,
+                           activation=activation, fv=fv)
+    return _residual_of_columns(L, ml, a * fv, *(getattr(muscles, name) for name in _RESIDUAL_COLUMNS))
 
 
 @dataclass(frozen=True)
@@ -176,7 +208,7 @@ class FiberEquilibrium:
     at_minimum: np.ndarray
 
 
-def static_equilibrium(muscles: Thelen2003Arrays, mtu_length, activation) -> FiberEquilibrium:
+def static_equilibrium(muscles: Thelen2003Arrays, mtu_length, activation, *, check: bool = True) -> FiberEquilibrium:
     """The fiber lengths [m] at which the tendons balance the fibers at rest (Eq. (1) with f_V = 1).
 
     ``mtu_length`` l_MT [m] and ``activation`` a [-] broadcast ``(..., n_muscles)``; a is used as given (OpenSim
@@ -196,10 +228,12 @@ def static_equilibrium(muscles: Thelen2003Arrays, mtu_length, activation) -> Fib
     At rest this is OpenSim's ``equilibrateMuscles`` (arm26: within 5e-10 m); with the MTU moving, OpenSim's is
     :func:`initial_equilibrium`.
     """
-    return _equilibrium(muscles, _residual_of_columns, (mtu_length, activation), _RESIDUAL_COLUMNS)
+    states = _states("static_equilibrium", muscles, check, mtu_length=mtu_length, activation=activation)
+    return _equilibrium(muscles, _residual_of_columns, states, _RESIDUAL_COLUMNS)
 
 
-def initial_equilibrium(muscles: Thelen2003Arrays, mtu_length, mtu_rate, activation) -> FiberEquilibrium:
+def initial_equilibrium(muscles: Thelen2003Arrays, mtu_length, mtu_rate, activation, *, check: bool = True
+                        ) -> FiberEquilibrium:
     """The fiber lengths [m] at which OpenSim's ``equilibrateMuscles`` starts a moving MTU (``Thelen2003Muscle::
     initMuscleState``): Eq. (1) with the f_V of a fiber velocity shared out by stiffness.
 
@@ -213,14 +247,16 @@ def initial_equilibrium(muscles: Thelen2003Arrays, mtu_length, mtu_rate, activat
     so the slack end of the bracket is the static one's). ``mtu_rate`` = 0 gives :func:`static_equilibrium`.
     Arguments broadcast ``(..., n_muscles)``; a is used as given.
     """
-    return _equilibrium(muscles, _moving_residual_of_columns, (mtu_length, mtu_rate, activation), _MOVING_COLUMNS)
+    states = _states("initial_equilibrium", muscles, check, mtu_length=mtu_length, mtu_rate=mtu_rate,
+                     activation=activation)
+    return _equilibrium(muscles, _moving_residual_of_columns, states, _MOVING_COLUMNS)
 
 
 def _equilibrium(muscles: Thelen2003Arrays, residual, states, names) -> FiberEquilibrium:
     """The bracketing of :func:`static_equilibrium` for the elementwise ``residual(L, l_MT, *other states,
     *parameter columns)``: ``states`` (l_MT first) broadcast with the parameters named ``names``."""
     shape = np.broadcast_shapes(*(np.shape(x) for x in states), muscles.L0.shape)
-    columns = (*(np.broadcast_to(np.asarray(x, dtype=float), shape) for x in states),
+    columns = (*(np.broadcast_to(x, shape) for x in states),
                *(np.broadcast_to(getattr(muscles, name), shape) for name in names))
     shortest = np.broadcast_to(minimum_fiber_length(muscles.L0, muscles.pennation, muscles.maximum_pennation_angle),
                                shape)
@@ -269,13 +305,15 @@ def _residual_of_columns(L, ml, a, F0, L0, tendon_slack, pennation, maximum_penn
     return F0 * (fiber * cos - _tendon_force_strain((ml - L * cos) / tendon_slack - 1.0, FmaxTendonStrain))
 
 
-def shared_force_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, mtu_rate, activation):
+def shared_force_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, mtu_rate, activation, *,
+                          check: bool = True):
     """f_V [-] of OpenSim's initial-equilibrium heuristic (see :func:`initial_equilibrium`) at fiber lengths [m], MTU
     lengths [m] and rates [m/s] and activations a [-] (as given), ``(..., n_muscles)``: the force–velocity multiplier
     of the fiber velocity that the tendon and fiber stiffnesses share out."""
-    states = (fiber_length, mtu_length, mtu_rate, activation)
-    shape = np.broadcast_shapes(*(np.shape(x) for x in states), muscles.L0.shape)
-    return _shared_force_velocity(*(np.broadcast_to(np.asarray(x, dtype=float), shape) for x in states),
+    states = _states("shared_force_velocity", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length,
+                     mtu_rate=mtu_rate, activation=activation)
+    shape = np.broadcast_shapes(*(x.shape for x in states), muscles.L0.shape)
+    return _shared_force_velocity(*(np.broadcast_to(x, shape) for x in states),
                                   *(np.broadcast_to(getattr(muscles, name), shape) for name in _MOVING_COLUMNS))
 
 
@@ -328,7 +366,7 @@ def _shared_force_velocity(L, ml, ml_rate, a, F0, L0, tendon_slack, pennation, m
 
 # --------------------------------------------------------------------------- fiber velocity
 
-def fiber_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
+def fiber_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, *, check: bool = True):
     """dL/dt [m/s] (positive lengthening): the fiber velocity that keeps the tendon and the fiber in equilibrium,
     the state derivative of an equilibrium forward simulation (OpenSim's ``Thelen2003Muscle::calcFiberVelocityInfo``).
 
@@ -344,41 +382,44 @@ def fiber_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, activati
     clamped to at least L_min (so cos α >= cos α_max > 0), and a fiber at or below L_min that would shorten has
     velocity 0 ("fiber state clamped").
     """
-    return _fiber_kinetics(muscles, fiber_length, mtu_length, activation)[0]
+    states = _states("fiber_velocity", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length,
+                     activation=activation)
+    return _fiber_kinetics(muscles, *states)[0]
 
 
 def _fiber_kinetics(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
     """(dL/dt [m/s], f_V [-], held, L clamped to L_min [m], a clamped [-]) of :func:`fiber_velocity`; ``held`` is
     True where the fiber at L_min would shorten (velocity 0, f_V = 1 there, as OpenSim sets them)."""
-    L = np.asarray(fiber_length, dtype=float)
+    L = fiber_length
     shortest = minimum_fiber_length(muscles.L0, muscles.pennation, muscles.maximum_pennation_angle)
     clamped = np.maximum(L, shortest)
     a = np.clip(activation, muscles.minimum_activation, 1.0)
-    fv = force_velocity_multiplier(muscles, clamped, mtu_length, a)
+    fv = force_velocity_multiplier(muscles, clamped, mtu_length, a, check=False)
     v = muscles.Ldot0 * velocity_of_force(fv, a, muscles.Af, muscles.Flen, muscles.fv_linear_extrap_threshold)
     held = (L <= shortest) & (v <= 0.0)
     return np.where(held, 0.0, v), np.where(held, 1.0, fv), held, clamped, a
 
 
-def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
+def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, *,
+                              check: bool = True):
     """f_V = (f_T(ε)/cos α − f_PE) / (a f_L) [-]: the force–velocity multiplier that balances the tendon (Eq. (1)
     solved for f_V) at fiber lengths [m] > 0, MTU lengths [m] and activations a > 0 [-] (used as given)."""
-    L = np.asarray(fiber_length, dtype=float)
+    L, ml, a = _states("force_velocity_multiplier", muscles, check, fiber_length=fiber_length,
+                       mtu_length=mtu_length, activation=activation)
     l_norm = L / muscles.L0
     cos = np.cos(muscles.pennation_angle(L))
-    f_T = _tendon_force_strain((np.asarray(mtu_length, dtype=float) - L * cos) / muscles.tendon_length - 1.0,
-                               muscles.FmaxTendonStrain)
+    f_T = _tendon_force_strain((ml - L * cos) / muscles.tendon_length - 1.0, muscles.FmaxTendonStrain)
     active = f_T / cos - passive_force_length(l_norm, muscles.FmaxMuscleStrain, muscles.KshapePassive)
-    return active / (np.asarray(activation, dtype=float) * active_force_length(l_norm, muscles.KshapeActive))
+    return active / (a * active_force_length(l_norm, muscles.KshapeActive))
 
 
-def tendon_velocity(muscles: Thelen2003Arrays, fiber_length, fiber_velocity, mtu_rate):
+def tendon_velocity(muscles: Thelen2003Arrays, fiber_length, fiber_velocity, mtu_rate, *, check: bool = True):
     """dl_T/dt = dl_MT/dt − (dL/dt)/cos α [m/s]: the MTU lengthening rate less the fiber's along the tendon (with the
     fixed width L sin α = h, d(L cos α)/dt = (dL/dt)/cos α), at fiber lengths [m] and rates [m/s] and MTU rates
     [m/s], ``(..., n_muscles)``."""
-    L = np.asarray(fiber_length, dtype=float)
-    return np.asarray(mtu_rate, dtype=float) - np.asarray(fiber_velocity, dtype=float) / np.cos(
-        muscles.pennation_angle(L))
+    L, v, rate = _states("tendon_velocity", muscles, check, fiber_length=fiber_length, fiber_velocity=fiber_velocity,
+                         mtu_rate=mtu_rate)
+    return rate - v / np.cos(muscles.pennation_angle(L))
 
 
 # --------------------------------------------------------------------------- the MuscleAnalysis quantities
@@ -412,18 +453,21 @@ class MuscleAnalysis:
     tendon_force: np.ndarray
 
 
-def muscle_analysis(muscles: Thelen2003Arrays, fiber_length, mtu_length, mtu_rate, activation) -> MuscleAnalysis:
+def muscle_analysis(muscles: Thelen2003Arrays, fiber_length, mtu_length, mtu_rate, activation, *,
+                    check: bool = True) -> MuscleAnalysis:
     """The MuscleAnalysis quantities at fiber lengths L [m] (the states), MTU lengths l_MT [m] and lengthening rates
     [m/s] and activations a [-], all broadcasting ``(..., n_muscles)`` (see :class:`MuscleAnalysis` for units)."""
-    v, fv, held, L, a = _fiber_kinetics(muscles, fiber_length, mtu_length, activation)
+    L, ml, rate, a = _states("muscle_analysis", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length,
+                             mtu_rate=mtu_rate, activation=activation)
+    v, fv, held, L, a = _fiber_kinetics(muscles, L, ml, a)
     alpha = muscles.pennation_angle(L)
-    l_T = np.asarray(mtu_length, dtype=float) - L * np.cos(alpha)
+    l_T = ml - L * np.cos(alpha)
     strain = l_T / muscles.tendon_length - 1.0
     l_norm = L / muscles.L0
     active = np.where(held, 0.0, muscles.F0 * a * active_force_length(l_norm, muscles.KshapeActive) * fv)
     tendon = muscles.F0 * _tendon_force_strain(strain, muscles.FmaxTendonStrain)
     return MuscleAnalysis(fiber_length=L, pennation_angle=alpha, tendon_length=l_T, tendon_strain=strain,
-                          fiber_velocity=v, tendon_velocity=tendon_velocity(muscles, L, v, mtu_rate),
+                          fiber_velocity=v, tendon_velocity=tendon_velocity(muscles, L, v, rate, check=False),
                           active_fiber_force=active,
                           passive_fiber_force=muscles.F0 * passive_force_length(l_norm, muscles.FmaxMuscleStrain,
                                                                                 muscles.KshapePassive),

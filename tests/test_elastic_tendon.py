@@ -507,3 +507,32 @@ def test_fiber_lengths_follow_opensims_forward_integration_with_the_elbow_swingi
                      method="LSODA", rtol=1e-11, atol=1e-13, dense_output=True).sol(t).T
     assert np.ptp(theirs, axis=0).min() > 0.015                         # [m]: every fiber swings
     assert np.max(np.abs(ours - theirs)) < 3e-8                         # [m]; 2.5e-9 measured, the aim is 1e-4
+
+
+# --------------------------------------------------------------------------- arguments
+
+@pytest.mark.parametrize("function, arguments, argument", [
+    (et.static_equilibrium, (np.full(6, 0.3), float("nan")), "activation"),
+    (et.static_equilibrium, (np.full(6, -0.3), 0.5), "mtu_length"),
+    (et.initial_equilibrium, (np.full(6, 0.3), np.inf, 0.5), "mtu_rate"),
+    (et.fiber_velocity, (np.full(6, 0.1), np.full(6, 0.3), 1.5), "activation"),
+    (et.muscle_analysis, (-np.ones(6), np.full(6, 0.3), 0.0, 0.5), "fiber_length"),
+    (et.tendon_velocity, (np.full(6, 0.1), np.nan, 0.0), "fiber_velocity")])
+def test_a_state_outside_its_domain_is_refused_naming_the_function_and_the_argument(function, arguments, argument):
+    with pytest.raises(ArgumentError, match=rf"^{function.__name__}: {argument} "):
+        function(ARM26_MUSCLES, *arguments)
+
+
+def test_states_that_do_not_broadcast_with_the_muscles_are_refused():
+    with pytest.raises(ArgumentError, match=r"fiber_velocity: fiber_length/mtu_length/activation have shapes that do "
+                                            r"not broadcast with the 6 muscles' parameters"):
+        et.fiber_velocity(ARM26_MUSCLES, np.full(5, 0.1), np.full(6, 0.3), 0.5)
+    with pytest.raises(ArgumentError, match=r"static_equilibrium: muscles must be a Thelen2003Arrays"):
+        et.static_equilibrium([0.1] * 6, np.full(6, 0.3), 0.5)
+
+
+def test_unchecked_states_give_the_checked_result():
+    ml = mtu_grid(ARM26_MUSCLES, n=4)
+    L = et.static_equilibrium(ARM26_MUSCLES, ml, 0.3).fiber_length * 1.01
+    assert np.array_equal(et.fiber_velocity(ARM26_MUSCLES, L, ml, 0.3, check=False),
+                          et.fiber_velocity(ARM26_MUSCLES, L, ml, 0.3))
