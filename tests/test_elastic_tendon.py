@@ -178,6 +178,25 @@ def test_a_fiber_stronger_than_its_tendon_even_at_its_minimum_length_is_held_the
     assert np.all(et.equilibrium_residual(MUSCLES, eq.fiber_length, barely, 1.0) > 0)   # the fiber wins
 
 
+def test_equilibrium_holds_for_random_muscles_lengths_and_activations():
+    rng = np.random.default_rng(11)
+    n = 400
+    L0 = rng.uniform(0.02, 0.3, n)
+    params = [MuscleParameters(f"m{i}", rng.uniform(50, 5000), L0[i], L0[i] * rng.uniform(0.05, 20.0),
+                               rng.uniform(0.0, 0.5), Ldot0=10 * L0[i]) for i in range(n)]
+    curves = [th.Thelen2003Parameters(FmaxTendonStrain=rng.uniform(0.02, 0.1), KshapeActive=rng.uniform(0.3, 0.6),
+                                      KshapePassive=rng.uniform(3, 6)) for _ in range(n)]
+    m = th.thelen2003_arrays(params, curves)
+    ml = m.tendon_length * rng.uniform(0.9, 1.1, n) + m.L0 * rng.uniform(0.0, 1.8, n)
+    a = rng.choice([0.0, 0.01, 0.37, 1.0], n)
+    eq = et.static_equilibrium(m, ml, a)
+    residual = et.equilibrium_residual(m, eq.fiber_length, ml, a)
+    free = ~eq.at_minimum
+    assert free.sum() > 0.8 * n and eq.at_minimum.sum() > 0                           # both cases drawn
+    assert np.max(np.abs(residual[free])) < 1e-9                                      # [N]
+    assert np.all(residual[eq.at_minimum] >= 0.0)                      # held where the fiber out-pulls the tendon
+
+
 def test_the_initial_equilibrium_of_a_still_mtu_is_the_static_equilibrium():
     ml = mtu_grid(MUSCLES, n=11)
     for a in (0.0, 0.01, 0.5, 1.0):
