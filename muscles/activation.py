@@ -156,17 +156,25 @@ def _rising_shortfall(u, a0, a1, c1, c2, h):
     return u + (a0 - u) * np.exp(-(c1 * u + c2) * h) - a1
 
 
-def activation_bounds(a_prev, dt, tau_rise, tau_fall):
+def activation_bounds(a_prev, dt, tau_rise, tau_fall, *, check: bool = True):
     """Bounds [-] on the activation ``dt`` seconds after ``a_prev`` [-] implied by 0 ≤ u ≤ 1.
 
     Lower bound: u = 0 for ``dt``, ``a_prev·exp(−dt/tau_fall)``; upper bound:
     u = 1, ``1 − (1 − a_prev)·exp(−dt/tau_rise)`` (since c1 + c2 = 1/tau_rise).
     These are the per-frame activation bounds of Ackermann's Modified Static
-    Optimization (thesis Eq. 5.1). Returns ``(lower, upper)``.
+    Optimization (thesis §5.2, Eq. 5.1): every excitation held in [0, 1] over ``dt``
+    lands between them, and the two ends are reached with u = 0 and u = 1.
+    Returns ``(lower, upper)``, broadcast over ``a_prev``, ``dt`` and the time constants [s].
+    ``check=False`` skips the argument checks (the per-frame loop of a static optimisation,
+    which feeds back its own activations).
     """
-    f = "activation_bounds"
-    c1, c2 = _rate_constants(tau_rise, tau_fall, f)
-    a_prev, dt = fraction(f, "a_prev", a_prev), non_negative(f, "dt", dt, "[s]")
+    if check:
+        f = "activation_bounds"
+        c1, c2 = _rate_constants(tau_rise, tau_fall, f)
+        a_prev, dt = fraction(f, "a_prev", a_prev), non_negative(f, "dt", dt, "[s]")
+    else:
+        c2 = 1.0 / np.asarray(tau_fall, dtype=float)
+        c1 = 1.0 / np.asarray(tau_rise, dtype=float) - c2
     lower = a_prev * np.exp(-c2 * dt)
     upper = 1.0 - (1.0 - a_prev) * np.exp(-(c1 + c2) * dt)
     return lower, upper

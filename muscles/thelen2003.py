@@ -46,7 +46,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
+from scipy import special
 
+from muscles.arguments import ArgumentError, fraction, non_negative, positive, real
 from muscles.parameters import MuscleParameters, ParameterError
 
 TOE_SHAPE = 3.0
@@ -216,6 +218,134 @@ def activation_derivative(a, u, activation_time_constant, deactivation_time_cons
     tau = np.where(u > a, activation_time_constant * (0.5 + 1.5 * a), deactivation_time_constant / (0.5 + 1.5 * a))
     return (u - a) / tau
 
+
+def activation_step(a, u, h, activation_time_constant, deactivation_time_constant, minimum_activation, *,
+                    check: bool = True):
+    """The activation [-] the muscle uses after ``h`` seconds of constant excitation ``u`` from ``a``: the
+    exact solution of :func:`activation_derivative`, for activations in [minimum_activation, 1].
+
+    Separating the variables of ``da/dt = (u − a)/τ(a)``, with k = 0.5 + 1.5 u:
+
+    - rising (u > a; τ = τ_act (0.5 + 1.5 a)): x = u − a obeys ``ln x − β x = ln x0 − β x0 − h/(k τ_act)``,
+      β = 1.5/k, so ``a(h) = u + W0(z)/β`` with ``z = −β x0 exp(−β x0 − h/(k τ_act))`` (W0: the principal
+      branch of Lambert's W; z ≥ −1/e since β x0 < 1 for a0 ≥ 0);
+    - falling (u ≤ a; τ = τ_deact/(0.5 + 1.5 a)): ``s = (0.5 + 1.5 a)/(a − u)`` grows as exp(k h/τ_deact),
+      written without cancellation as ``a(h) = u + (a0 − u)/(1 + (0.5 + 1.5 a0)(h/τ_deact)·exprel(k h/τ_deact))``
+      (exprel(x) = (eˣ − 1)/x), for any real u.
+
+    The model clamps the activation it uses to [minimum_activation, 1] (:func:`activation_derivative`): an
+    excitation below the floor (above 1) drives the state under it (over 1), where the activation used stays
+    at the floor (at 1); so is the result. (The state below the floor, which OpenSim's clamp then hides and
+    which delays a later rise, is not represented.) Times [s]; ``a`` in [minimum_activation, 1], ``u``
+    finite, ``h`` >= 0; everything broadcasts. ``check=False`` skips the argument checks.
+    """
+    if check:
+        f = "thelen2003.activation_step"
+        minimum_activation = _activation_floor(f, minimum_activation)
+        a = _clamped_activation(f, "a", a, minimum_activation)
+        u, h = real(f, "u", u), non_negative(f, "h", h, "[s]")
+        activation_time_constant = positive(f, "activation_time_constant", activation_time_constant, "[s]")
+        deactivation_time_constant = positive(f, "deactivation_time_constant", deactivation_time_constant, "[s]")
+    state = _unclamped_step(a, u, h, activation_time_constant, deactivation_time_constant)
+    return np.clip(state, minimum_activation, 1.0)
+
+
+def _unclamped_step(a, u, h, tau_act, tau_deact):
+    """The state after h seconds of constant u along the unclamped model (:func:`activation_step`'s formulas)."""
+    a, u, h = np.asarray(a, dtype=float), np.asarray(u, dtype=float), np.asarray(h, dtype=float)
+    k = 0.5 + 1.5 * u
+    rising = u > a
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # each branch is used where it holds
+        beta = 1.5 / k
+        x0 = u - a
+        z = np.where(rising, -beta * x0 * np.exp(-beta * x0 - h / (k * tau_act)), 0.0)
+        up = u + np.real(special.lambertw(z)) / beta
+        ratio = h / tau_deact
+        down = u + (a - u) / (1.0 + (0.5 + 1.5 * a) * ratio * special.exprel(k * ratio))
+    return np.where(rising, up, down)
+
+
+def activation_bounds(a_prev, dt, activation_time_constant, deactivation_time_constant, minimum_activation, *,
+                      check: bool = True):
+    """Bounds [-] on the activation ``dt`` seconds after ``a_prev`` implied by 0 ≤ u ≤ 1 (Modified Static
+    Optimization, thesis §5.2, Eq. 5.1, with OpenSim's first-order model): the exact responses
+    (:func:`activation_step`) to u = 0 and u = 1, ``(lower, upper)``. Every excitation held in [0, 1] over
+    ``dt`` lands between them. ``a_prev`` in [minimum_activation, 1]; times [s]; ``check=False`` skips the
+    argument checks."""
+    if check:
+        f = "thelen2003.activation_bounds"
+        minimum_activation = _activation_floor(f, minimum_activation)
+        a_prev = _clamped_activation(f, "a_prev", a_prev, minimum_activation)
+        dt = non_negative(f, "dt", dt, "[s]")
+        activation_time_constant = positive(f, "activation_time_constant", activation_time_constant, "[s]")
+        deactivation_time_constant = positive(f, "deactivation_time_constant", deactivation_time_constant, "[s]")
+    args = (dt, activation_time_constant, deactivation_time_constant, minimum_activation)
+    return (activation_step(a_prev, 0.0, *args, check=False), activation_step(a_prev, 1.0, *args, check=False))
+
+
+def excitation_from_activation(t, a, activation_time_constant, deactivation_time_constant, minimum_activation):
+    """The excitation that produces the activation history ``a`` (inverse of :func:`activation_step`).
+
+    ``u[i]`` is the constant excitation on [t[i], t[i+1]) that carries ``a[i]`` to ``a[i+1]``: the unclamped
+    step is increasing in u, so the root is bracketed from u = a[i] (upwards when a rises, downwards when
+    it falls) and found to machine precision, every interval at once, by scipy's elementwise root finder.
+    A step that ends at the floor is made by every excitation low enough: the largest one is returned (u = a
+    when a holds). ``t`` (n,) increasing [s]; ``a`` (n, ...) in [minimum_activation, 1].
+
+    Returns:
+        ``u`` of shape ``(n − 1, ...)``. Values outside [0, 1] mean the history is not reachable with a
+        physiological excitation.
+    """
+    f = "thelen2003.excitation_from_activation"
+    minimum_activation = _activation_floor(f, minimum_activation)
+    t = real(f, "t", t, unit="[s]")
+    if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
+        raise ArgumentError(f, "t", "must be 1-D, strictly increasing, with at least 2 times", t.shape)
+    a = _clamped_activation(f, "a", a, minimum_activation)
+    if a.ndim == 0 or len(a) != len(t):
+        raise ArgumentError(f, "t", f"must hold one time per row of a ({a.shape[0] if a.ndim else 0} rows)", len(t))
+    tau_act = positive(f, "activation_time_constant", activation_time_constant, "[s]")
+    tau_deact = positive(f, "deactivation_time_constant", deactivation_time_constant, "[s]")
+    h = np.diff(t).reshape((-1,) + (1,) * (a.ndim - 1))
+    a0, a1 = a[:-1], a[1:]
+    h, tau_act, tau_deact = np.broadcast_arrays(h, tau_act, tau_deact, a0)[:3]
+    u = a0.copy()                                   # a step that holds a is made by u = a
+    # scipy.optimize costs 0.2 s of start-up (python -X importtime), and only this inverse needs it here
+    from scipy.optimize import elementwise
+
+    for moving, up in ((a1 > a0, True), (a1 < a0, False)):
+        if not np.any(moving):
+            continue
+        args = (a0[moving], a1[moving], h[moving], tau_act[moving], tau_deact[moving])
+        start = args[0]
+        if up:
+            bracket = elementwise.bracket_root(_thelen_shortfall, start, start + 1.0, xmin=start, args=args)
+        else:
+            bracket = elementwise.bracket_root(_thelen_shortfall, start - 1.0, start, xmax=start, args=args)
+        root = elementwise.find_root(_thelen_shortfall, bracket.bracket, args=args)
+        u[moving] = np.where(bracket.success & root.success, root.x, np.nan)
+    return u
+
+
+def _thelen_shortfall(u, a0, a1, h, tau_act, tau_deact):
+    """The unclamped state after h seconds of constant u from a0, minus a1 (increasing in u)."""
+    return _unclamped_step(a0, u, h, tau_act, tau_deact) - a1
+
+
+def _activation_floor(function: str, minimum_activation) -> np.ndarray:
+    """``minimum_activation`` as a float array in [0, 1)."""
+    return real(function, "minimum_activation", minimum_activation, 0.0, 1.0, high_open=True, unit="[-]")
+
+
+def _clamped_activation(function: str, name: str, a, floor) -> np.ndarray:
+    """``a`` as a float array in [floor, 1] (the activation the model uses: clamped at its floor)."""
+    a = fraction(function, name, a)
+    below = a < floor
+    if np.any(below):
+        i = tuple(int(k) for k in np.argwhere(below)[0]) if a.ndim else None
+        raise ArgumentError(function, name, "must be at least minimum_activation (the model clamps it there)",
+                            float(a[i] if i is not None else a), None if i is None else (i[0] if len(i) == 1 else i))
+    return a
 
 # --------------------------------------------------------------------------- fixed-width pennation
 

@@ -32,7 +32,7 @@ when no energy enters (all F_CE = 0) it is the energy error itself.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,6 +47,7 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.constraints import ConstraintSet
 from pipeline.multibody.forward_dynamics import AppliedForces, IntegratorSettings, forward_dynamics
+from pipeline.multibody.kinematics import DriverMotion
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import Model
 from pipeline.musculoskeletal.activation_sources import ActivationSource
@@ -151,7 +152,8 @@ class MuscleForwardResult:
     Attributes:
         time (n,) [s]; q, qd, qdd (n, n_q); lam (n, n_rows) constraint multipliers;
         angles, rates: joint → (n,) [rad], [rad/s];
-        names: muscles; activation, rc, MA, MR, MF (n, n_m) [-];
+        names: muscles; activation, rc, MA, MR, MF (n, n_m) [-]; excitation (n, n_m) [-], the excitation held
+        at each frame when the activations come from excitations (None otherwise);
         fibers: :class:`FiberState` at the frames (length [m], velocity [m/s], fhat_ce, f_pe [N]);
         f_ce = a·RC·F̂_CE, force = F_PE + F_CE (n, n_m) [N];
         path_points: per muscle, per frame, the (k, 3) path points [m] (for playback);
@@ -170,6 +172,7 @@ class MuscleForwardResult:
     rates: dict
     names: tuple
     activation: np.ndarray
+    excitation: np.ndarray | None
     rc: np.ndarray
     MA: np.ndarray
     MR: np.ndarray
@@ -228,12 +231,14 @@ def _conservative_potential(model: Model, loads: Loads | None):
 @with_limited_blas_threads
 def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, activation: ActivationSource, q0, qd0,
                             t_eval, *, loads: Loads | None = None, fatigue: FatigueHistory | None = None,
-                            physiological: bool = True,
+                            physiological: bool = True, motion: DriverMotion | None = None,
+                            joint_torques: dict | None = None, ground_reactions: Callable | None = None,
                             settings: IntegratorSettings = IntegratorSettings()) -> MuscleForwardResult:
     """Integrate the muscle-driven Eq. 3.57 from (q0, q̇0) at t_eval[0] and report every frame.
 
     Args:
-        constraints: :class:`pipeline.multibody.constraints.ConstraintSet` (normally without drivers).
+        constraints: :class:`pipeline.multibody.constraints.ConstraintSet`: joints, and drivers of a
+            prescribed motion (a round trip's prescribed base) if any.
         paths: :class:`pipeline.musculoskeletal.paths.MusclePaths` of the muscle set on the same model
             (the muscles' parameters are its muscle set's).
         activation: a(t) of the same muscles (names checked against the paths).
@@ -243,6 +248,11 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
         loads: :class:`pipeline.multibody.loads.Loads` (gravity, point loads, …).
         fatigue: compartments along the run (:func:`fatigue_history`); None = fresh (RC = 1).
         physiological: False: F̂_CE = F0 and F_PE = 0 (ideal force generators, §4.4).
+        motion: the drivers' :class:`pipeline.multibody.kinematics.DriverMotion`, callables of time.
+        joint_torques: joint → callable(t, q, q̇) → τ [N·m] about its axis (a round trip's driver efforts).
+        ground_reactions: callable(t) → ground reactions at t (as
+            :class:`pipeline.multibody.forward_dynamics.AppliedForces` takes them).
+        Energy is accounted only without the last three (they do work it does not track).
         settings: the integrator's :class:`pipeline.multibody.forward_dynamics.IntegratorSettings`.
     """
     model = constraints.model
@@ -269,8 +279,10 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
                 done[0] = reached
             return g(t, q, qd)
 
-        forces = AppliedForces(loads if loads is not None else Loads(), generalized_force=g_with_progress)
-        res = forward_dynamics(constraints, q0, qd0, (t0, t1), t_eval, forces=forces, settings=settings)
+        forces = AppliedForces(loads if loads is not None else Loads(), joint_torques=dict(joint_torques or {}),
+                               generalized_force=g_with_progress, ground_reactions=ground_reactions)
+        res = forward_dynamics(constraints, q0, qd0, (t0, t1), t_eval, forces=forces, motion=motion,
+                               settings=settings)
 
     Q, QD = res.q, res.qd
     kin = paths.kinematics(Q, QD)
@@ -287,13 +299,15 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
     power = -(cos2 * f_ce * fib.velocity).sum(axis=1)          # contractile power into the bodies [W]
     integrate = cumulative_simpson if len(t_eval) >= 3 else cumulative_trapezoid
     work = integrate(power, x=t_eval, initial=0.0)
-    V = _conservative_potential(model, loads)
+    driven = motion is not None or joint_torques or ground_reactions is not None
+    V = None if driven else _conservative_potential(model, loads)
     if V is None:
         energy, error = None, None
     else:
         u_pe = (cos2 * passive_energy(fib.length, arrays.L0, arrays.F0)).sum(axis=1) if physiological else 0.0
         energy = model.kinetic_energy(QD) + V(Q) + u_pe
         error = float(np.max(np.abs(energy - energy[0] - work)))
-    return MuscleForwardResult(t_eval, Q, QD, res.qdd, res.lam, angles, rates, names, a, rc, MA, MR, MF,
+    return MuscleForwardResult(t_eval, Q, QD, res.qdd, res.lam, angles, rates, names, a,
+                               activation.held_excitation(t_eval), rc, MA, MR, MF,
                                fib, f_ce, force, kin.points, res.drift_position, res.drift_velocity,
                                energy, work, error, res.n_evaluations)

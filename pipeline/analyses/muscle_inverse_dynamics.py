@@ -21,6 +21,15 @@ path kinematics, fiber states, g_PE and b, Φqᵀ, the condensation of the free 
 stacked LU, :func:`pipeline.optimization.condensation.frame_condensations`, when Φqᵀ is square
 and regular) and, without fatigue, χ. The loop then holds the QP (warm-started) and, with
 fatigue, RC, χ and the exact fatigue step (over :func:`fatigue_steps`).
+
+Activation dynamics (``options.activation_dynamics``, :mod:`pipeline.musculoskeletal.activation_dynamics`):
+with ``options.rate_bounds`` (Modified Static Optimization, thesis §5.2, Eq. 5.1) each frame's activations
+are bounded by what excitations in [0, 1] can reach from the previous frame's solution over the frame
+step (the exact solution of Eq. 2.1, or of Thelen2003's model, at u = 0 and u = 1), intersected with the
+muscles' own bounds [a_min, a_max]; the first frame is bounded from ``options.initial_activation`` one
+frame step before it, or only by [a_min, a_max] without one. The bounds stay boxes: the QP stays convex.
+After the loop the excitations that carry each frame's activations to the next are computed at once
+(inverse activation dynamics: :attr:`MuscleIDResult.excitation`).
 """
 
 from __future__ import annotations
@@ -37,6 +46,7 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.multibody.constraints import ConstraintSet
 from pipeline.multibody.kinematics import KinematicsResult
 from pipeline.multibody.loads import Loads
+from pipeline.musculoskeletal.activation_dynamics import ActivationDynamics
 from pipeline.musculoskeletal.fibers import (
     FiberState,
     contractile_directions,
@@ -66,6 +76,13 @@ class MuscleIDOptions:
         fatigue: fatigue in the loop (muscles without fiber types stay fresh).
         ceiling: recruitment ceiling of the fiber types, "share" or "capacity".
         rest_recovery: Looft et al.'s r (3CC-r), multiplying R at rest.
+        activation_dynamics: the muscles' :class:`ActivationDynamics` (None: no excitations are computed and
+            ``rate_bounds`` is not available).
+        rate_bounds: bound each frame's activations by what the activation dynamics reach from the previous
+            frame's in the frame step with 0 ≤ u ≤ 1 (Modified Static Optimization); off by default.
+        initial_activation: with ``rate_bounds``, the activation [-] of every muscle one frame step before the
+            first frame, which bounds the first frame as a previous frame would; None: the first frame is free
+            (within [a_min, a_max]).
         record_problems: keep every frame's QP and its solution in the result (``problems``,
             ``solutions``), to check or re-solve them (tests, benchmarks); off by default.
     """
@@ -79,7 +96,14 @@ class MuscleIDOptions:
     fatigue: bool = False
     ceiling: str = "share"
     rest_recovery: float = 1.0
+    activation_dynamics: ActivationDynamics | None = None
+    rate_bounds: bool = False
+    initial_activation: float | None = None
     record_problems: bool = False
+
+    def __post_init__(self):
+        if self.rate_bounds and self.activation_dynamics is None:
+            raise ValueError("rate_bounds needs the muscles' activation_dynamics")
 
 
 class FrameFailure(NamedTuple):
@@ -105,6 +129,11 @@ class MuscleIDResult:
             at: one the muscles cannot hold ("infeasible") or one the solvers failed on ("failed":
             :attr:`solver_failed`).
         iterations: QP iterations per frame.
+        a_lower, a_upper: (n, n_m) [-] the activation bounds each frame was solved with ([a_min, a_max], narrowed
+            by activation dynamics with ``options.rate_bounds``; NaN where not solved).
+        excitation: (n, n_m) [-] the excitation held from each solved frame to the next that carries its
+            activation there (inverse activation dynamics; the last solved frame repeats the one before), NaN
+            where not solved; None without ``options.activation_dynamics``.
         problems, solutions: with ``options.record_problems``, the
             :class:`pipeline.optimization.static_optimization.FrameProblem` of every frame the loop
             solved (an infeasible last one included) and its ``FrameSolution``; empty otherwise.
@@ -124,6 +153,9 @@ class MuscleIDResult:
     failure: FrameFailure | None
     iterations: np.ndarray
     bounded: tuple[str, ...]
+    a_lower: np.ndarray
+    a_upper: np.ndarray
+    excitation: np.ndarray | None = None
     problems: tuple[FrameProblem, ...] = ()
     solutions: tuple[FrameSolution, ...] = ()
 
@@ -183,9 +215,17 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
     if not fatigable:   # RC = 1 throughout: χ and F̂_CE of every frame at once (Eq. 3.36)
         chi_frames = np.swapaxes(fibers.direction, 1, 2) * fibers.fhat_ce[:, None, :]
     steps = fatigue_steps(kin.time) if fatigable else None
+    dynamics = options.activation_dynamics if n_m else None
+    rate_bounded = options.rate_bounds and n_m > 0
+    a_min = np.broadcast_to(problem.a_min, (n_m,))
+    a_max = np.broadcast_to(problem.a_max, (n_m,))
+    frame_steps = np.diff(kin.time)
+    lo, hi = a_min, a_max
+    if rate_bounded and options.initial_activation is not None and n_f > 1:
+        lo, hi = _rate_bounds(dynamics, np.full(n_m, float(options.initial_activation)), frame_steps[0], a_min, a_max)
 
     nan = np.full((n_f, n_m), np.nan)
-    act, rc_all = nan.copy(), nan.copy()
+    act, rc_all, a_lower, a_upper = nan.copy(), nan.copy(), nan.copy(), nan.copy()
     n_types = fib.n_types if n_m else 1
     compartments = np.full((3, n_f, n_m, n_types), np.nan)   # MA, MR, MF per fiber type
     lam = np.full((n_f, cs.n_rows), np.nan)
@@ -204,6 +244,7 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
             else:
                 chi = chi_frames[f]
             opt.update(Phi_q_T[f], chi, b[f], fhat_ce=fibers.fhat_ce[f] * rc, pcsa=arrays.pcsa,
+                       a_min=lo if rate_bounded else None, a_max=hi if rate_bounded else None,
                        condensation=condensations[f])
             sol = opt.solve()
             if options.record_problems:
@@ -214,20 +255,41 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
             if sol.status in ("infeasible", "failed"):
                 joints = tuple(sol.infeasible_drivers)
                 why = sol.message if sol.status == "failed" else (
-                    "the muscles cannot hold " + ", ".join(joints) + f" within ε = {options.epsilon:g} N·m")
+                    "the muscles cannot hold " + ", ".join(joints) + f" within ε = {options.epsilon:g} N·m"
+                    + (" with the activations activation dynamics reach from the previous frame's"
+                       if rate_bounded and (f > 0 or options.initial_activation is not None) else ""))
                 failure = FrameFailure(float(kin.time[f]), joints, why)
                 break
             act[f], lam[f], reserve[f], rc_all[f] = sol.a, sol.lam, sol.reserve, rc
+            a_lower[f], a_upper[f] = lo, hi
             if n_m:
                 compartments[0, f], compartments[1, f], compartments[2, f] = state.MA, state.MR, state.MF
             n_solved = f + 1
             if fatigable and f + 1 < n_f:
                 state = fat.advance(state, sol.a * rc, steps[f], fib, ceiling=options.ceiling,
                                     rest_recovery=options.rest_recovery, check=False)
+            if rate_bounded and f + 1 < n_f:
+                lo, hi = _rate_bounds(dynamics, sol.a, frame_steps[f], a_min, a_max)
             bar.update(1)
     MA, MR, MF = compartments.sum(axis=-1)      # NaN stays NaN after a failure
+    excitation = None
+    if dynamics is not None:
+        excitation = nan.copy()
+        excitation[:n_solved] = dynamics.excitations(kin.time[:n_solved], np.clip(act[:n_solved], a_min, a_max))
     return MuscleIDResult(kin.time, n_solved, act, rc_all, MA, MR, MF, fibers, lam, reserve, status,
-                          failure, iterations, tuple(options.bounded), tuple(problems), tuple(solutions))
+                          failure, iterations, tuple(options.bounded), a_lower, a_upper, excitation,
+                          tuple(problems), tuple(solutions))
+
+
+def _rate_bounds(dynamics: ActivationDynamics, a_prev: np.ndarray, dt: float, a_min: np.ndarray,
+                 a_max: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """This frame's activation bounds [-]: what ``dynamics`` reach ``dt`` [s] after ``a_prev`` with 0 ≤ u ≤ 1,
+    intersected with [a_min, a_max] (the solver's activations may lie a rounding error outside their bounds:
+    ``a_prev`` is clipped to [a_min, a_max] first, which keeps the intersection non-empty, since
+    lower ≤ a_prev ≤ upper)."""
+    a_prev = np.clip(a_prev, a_min, a_max)
+    lower, upper = dynamics.bounds(a_prev, dt)
+    return np.clip(lower, a_min, a_max), np.clip(upper, a_min, a_max)
 
 
 def _stacked_condensations(Phi_q_T: np.ndarray, problem: ProblemDefinition) -> list[Condensation] | None:

@@ -35,8 +35,9 @@ the kinematics and is the caller's (inverse dynamics') job.
 
 from __future__ import annotations
 
+import functools
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -194,44 +195,58 @@ def _sampler(time: np.ndarray, data: np.ndarray):
     return natural_spline(time, data, 3 if n >= 4 else 1)
 
 
+def external_force_samplers(setup: ExternalLoadsSetup, table: Table, *, lowpass_hz: float | None = None,
+                            bodies: Iterable[str] | None = None) -> list[Callable[[np.ndarray], ExternalForce]]:
+    """One function per force of ``setup``, ``times`` [s] → the :class:`ExternalForce` sampled there from the
+    splines of its ``table`` columns (built once: a forward run samples its loads at every step). The times
+    are not checked against the data's span (:func:`external_forces_from_table` does)."""
+    if TIME not in table.columns:
+        raise InputError("no 'time' column", file=table.source, item="column 'time'")
+    body_set = None if bodies is None else set(bodies)
+    t_data = table[TIME]
+    samplers = []
+    for spec in setup.forces:
+        for role, body in (("applied_to_body", spec.body),
+                           ("force_expressed_in_body", spec.force_expressed_in),
+                           ("point_expressed_in_body", spec.point_expressed_in)):
+            _check_body(body, role, spec, body_set, setup.source)
+        splines = {}
+        for kind, ident in (("force", spec.force_identifier), ("point", spec.point_identifier),
+                            ("torque", spec.torque_identifier)):
+            if not ident:
+                splines[kind] = None
+                continue
+            cols = _columns_for(table, spec, kind, ident, setup.source)
+            data = np.column_stack([table[c] for c in cols])
+            if lowpass_hz is not None:
+                data = lowpass(t_data, data, lowpass_hz, 4)
+            splines[kind] = _sampler(t_data, data)
+        samplers.append(functools.partial(_sampled_force, spec, splines))
+    return samplers
+
+
+def _sampled_force(spec: ExternalForceSpec, splines: dict, times) -> ExternalForce:
+    """``spec``'s force at ``times`` [s] from its column ``splines`` (kind → spline or None: zero)."""
+    t = np.atleast_1d(np.asarray(times, dtype=float))
+    sampled = {k: (np.zeros((len(t), 3)) if f is None else f(t)) for k, f in splines.items()}
+    point_frame = spec.point_expressed_in if spec.point_identifier else spec.body
+    return ExternalForce(spec.name, spec.body, spec.force_identifier, spec.point_identifier, spec.torque_identifier,
+                         spec.force_expressed_in, point_frame, t, sampled["force"], sampled["point"],
+                         sampled["torque"])
+
+
 def external_forces_from_table(setup: ExternalLoadsSetup, table: Table, times=None, *,
                                lowpass_hz: float | None = None,
                                bodies: Iterable[str] | None = None) -> list[ExternalForce]:
     """The forces of ``setup`` with data from ``table``, sampled at ``times`` (default: the data times)."""
-    if TIME not in table.columns:
-        raise InputError("no 'time' column", file=table.source, item="column 'time'")
-    body_set = None if bodies is None else set(bodies)
+    samplers = external_force_samplers(setup, table, lowpass_hz=lowpass_hz, bodies=bodies)
     t_data = table[TIME]
     t = t_data if times is None else np.atleast_1d(np.asarray(times, dtype=float))
     if times is not None and t.size and (t.min() < t_data[0] - 1e-9 or t.max() > t_data[-1] + 1e-9):
         raise InputError(f"times {t.min():.6g}–{t.max():.6g} s lie outside the load data "
                          f"({t_data[0]:.6g}–{t_data[-1]:.6g} s)", file=table.source, item="time",
                          fix="choose a time range covered by the force data")
-    n = len(t)
-    out = []
-    for spec in setup.forces:
-        for role, body in (("applied_to_body", spec.body),
-                           ("force_expressed_in_body", spec.force_expressed_in),
-                           ("point_expressed_in_body", spec.point_expressed_in)):
-            _check_body(body, role, spec, body_set, setup.source)
-        blocks = {}
-        for kind, ident in (("force", spec.force_identifier), ("point", spec.point_identifier),
-                            ("torque", spec.torque_identifier)):
-            if not ident:
-                blocks[kind] = None
-                continue
-            cols = _columns_for(table, spec, kind, ident, setup.source)
-            data = np.column_stack([table[c] for c in cols])
-            if lowpass_hz is not None:
-                data = lowpass(t_data, data, lowpass_hz, 4)
-            blocks[kind] = data
-        sampled = {k: (np.zeros((n, 3)) if d is None else _sampler(t_data, d)(t)) for k, d in blocks.items()}
-        point_frame = spec.point_expressed_in if spec.point_identifier else spec.body
-        out.append(ExternalForce(spec.name, spec.body, spec.force_identifier, spec.point_identifier,
-                                 spec.torque_identifier, spec.force_expressed_in, point_frame,
-                                 np.array(t, dtype=float), sampled["force"], sampled["point"],
-                                 sampled["torque"]))
-    return out
+    return [sample(t) for sample in samplers]
 
 
 def read_external_loads_data(path: str | Path, data_file: str | Path | None = None

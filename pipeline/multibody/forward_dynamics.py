@@ -104,11 +104,15 @@ class AppliedForces:
             moments, ground reactions of (3,) force, point and torque).
         joint_torques: joint → callable(t, q, q̇) → τ [N·m] (parent on child, about the axis).
         generalized_force: callable(t, q, q̇) → (n_q,) added to g (the muscles' forces, for example).
+        ground_reactions: callable(t) → :class:`pipeline.multibody.loads.GroundReaction` tuple, each (1, 3)
+            or (3,) force [N], centre of pressure [m] and free moment [N·m] in ground at the time t [s]
+            (measured ground reactions, sampled during the run); None: none beyond ``loads``'.
     """
 
     loads: Loads = field(default_factory=Loads)
     joint_torques: dict = field(default_factory=dict)
     generalized_force: Callable | None = None
+    ground_reactions: Callable | None = None
 
 
 @with_limited_blas_threads
@@ -128,7 +132,7 @@ def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces:
     model = cs.model
     nq, nc = model.n_q, cs.n_rows
     forces = AppliedForces() if forces is None else forces
-    loads, generalized_force = forces.loads, forces.generalized_force
+    loads, generalized_force, ground_reactions = forces.loads, forces.generalized_force, forces.ground_reactions
     method, rtol, atol = settings.method, settings.rtol, settings.atol
     alpha, beta = settings.alpha, settings.beta
     M = model.mass_matrix()
@@ -153,6 +157,9 @@ def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces:
             g += model.joint_angle_gradient(q, name) * float(tau(t, q, qd))
         if generalized_force is not None:
             g += np.asarray(generalized_force(t, q, qd), float)
+        if ground_reactions is not None:
+            measured = Loads(gravity=(0.0, 0.0, 0.0), ground_reactions=ground_reactions(t))
+            g += measured.generalized_forces(model, q[None])[0]
         return g
 
     def accelerations(t, q, qd):

@@ -77,6 +77,14 @@ class ActivationSource:
         out = self._reading(np.clip(t, self.time[0], self.time[-1]))
         return out if self.interpolation == "linear" else np.clip(out, 0.0, 1.0)
 
+    def held_excitation(self, t) -> np.ndarray | None:
+        """The excitation [-] held at the times ``t`` [s] (the row of the last sample at or before each time;
+        the first row before the table), (…, n_muscles); None for a table of activations."""
+        if self.interpolation != "excitation":
+            return None
+        i = np.clip(np.searchsorted(self.time, np.asarray(t, float), side="right") - 1, 0, len(self.time) - 1)
+        return self.excitation[i]
+
     @classmethod
     def from_excitations(cls, names, time, u, tau_rise: float, tau_fall: float, a0=None) -> ActivationSource:
         """Activations produced by the excitations ``u`` (n, n_m) through Eq. 2.1 (exact, u held

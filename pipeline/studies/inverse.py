@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time as clock
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,7 +33,7 @@ import numpy as np
 from muscles.parameters import ParameterError
 from pipeline.analyses.muscle_inverse_dynamics import MuscleIDOptions, MuscleIDResult, muscle_inverse_dynamics
 from pipeline.errors import InputError, check_name
-from pipeline.io.external_loads import external_forces_from_table, read_external_loads_data
+from pipeline.io.external_loads import external_force_samplers, read_external_loads_data
 from pipeline.io.motion import MeasuredMotion, load_motion
 from pipeline.io.results_folder import write_summary
 from pipeline.io.tables import TIME, write_csv, write_sto
@@ -41,6 +42,7 @@ from pipeline.multibody.kinematics import DriverMotion, KinematicsResult, solve_
 from pipeline.multibody.loads import GroundReaction, Loads
 from pipeline.multibody.natural_coordinates import Model, load_model
 from pipeline.multibody.rotations import body_fixed_motion
+from pipeline.musculoskeletal.activation_dynamics import ActivationDynamics, muscle_set_dynamics
 from pipeline.musculoskeletal.muscle_set import MuscleDefinition, MuscleSet, check_fiber_lengths, load_muscle_set
 from pipeline.musculoskeletal.paths import MusclePaths, PathKinematics
 from pipeline.studies import plots, tables
@@ -245,28 +247,53 @@ def _pose_drivers(study: InverseSettings, model: Model, measured: MeasuredMotion
     return {model.joint(floating).child: pose}, coordinates
 
 
-def _ground_reactions(study: InverseSettings, model: Model, times) -> tuple[tuple[GroundReaction, ...], tuple]:
-    """Ground reactions of ``[external_loads]`` on the model's links, and the forces skipped."""
+def prescribed_base(study: InverseSettings, model: Model) -> dict[str, Callable]:
+    """link → the pose of the floating joint's child link as a function of time (``times`` [s] →
+    (p, R, v, ω, a, α), as :class:`pipeline.multibody.kinematics.DriverMotion` takes a callable), from
+    ``[pose_drivers]`` and the measured, filtered motion: the prescribed base of a forward run that follows
+    this study (a round trip). {} for a model without a floating joint."""
+    floating = model.floating_joint
+    if floating is None:
+        return {}
+    pose_settings = study.pose_drivers[floating]
+    measured = _measured_motion(study)
+
+    def pose(times):
+        return _pose_motion(study, model, floating, pose_settings, measured, np.atleast_1d(times))[0]
+    return {model.joint(floating).child: pose}
+
+
+def ground_reaction_sampler(study: InverseSettings, model: Model, times
+                            ) -> tuple[Callable[[np.ndarray], tuple[GroundReaction, ...]], tuple[str, ...]]:
+    """The ground reactions of ``[external_loads]`` on the model's links as a function of time (``times``
+    [s] → one :class:`GroundReaction` per force, sampled there from the splines of the data, built once),
+    and the forces skipped (on bodies the model lacks). ``times``: the frames, which must lie within the
+    data. Without ``[external_loads]``: no reactions."""
     if study.external_loads is None:
-        return (), ()
+        return (lambda t: ()), ()
     setup, table = read_external_loads_data(study.external_loads.file)
     check_load_window(study, times, table.column(TIME), table.source)
-    forces = external_forces_from_table(setup, table, times, lowpass_hz=study.external_loads.lowpass_hz or None)
+    samplers = external_force_samplers(setup, table, lowpass_hz=study.external_loads.lowpass_hz or None)
     applied, skipped = [], []
-    for f in forces:
-        if f.body not in model.link_names:
-            skipped.append(f"{f.name} ({f.body})")
+    for spec, sample in zip(setup.forces, samplers):
+        if spec.body not in model.link_names:
+            skipped.append(f"{spec.name} ({spec.body})")
             continue
+        f = sample(times[:1])
         if not f.in_ground:
             raise study.error("external_loads.file", f"{f.name}: force or point expressed in "
                               f"'{f.force_expressed_in}'/'{f.point_expressed_in}'; only ground is supported",
                               fix="express force and point in ground in the ExternalLoads file")
-        applied.append(GroundReaction(f.body, f.force, f.point, f.torque))
+        applied.append((spec.body, sample))
     if not applied:
         raise study.error("external_loads.file", "none of its forces acts on a link of "
                           f"{model.file.name} (skipped: {', '.join(skipped)})",
                           fix="use one of: " + ", ".join(model.link_names))
-    return tuple(applied), tuple(skipped)
+
+    def reactions(t) -> tuple[GroundReaction, ...]:
+        forces = [(link, sample(t)) for link, sample in applied]
+        return tuple(GroundReaction(link, f.force, f.point, f.torque) for link, f in forces)
+    return reactions, tuple(skipped)
 
 
 def _muscle_groups(study: InverseSettings, muscle_set: MuscleSet | None) -> dict[str, tuple[str, ...]]:
@@ -298,6 +325,26 @@ def _muscle_set(study: InverseSettings) -> MuscleSet | None:
                           fix="give a floor at most every muscle's a_max") from None
 
 
+def _activation_dynamics(study: InverseSettings, muscle_set: MuscleSet | None) -> ActivationDynamics | None:
+    """The muscles' activation dynamics (:mod:`pipeline.musculoskeletal.activation_dynamics`): a thesis set's
+    Eq. 2.1 with ``[optimization] tau_rise, tau_fall``, a thelen2003 set's own (which refuses the two keys);
+    None without muscles (which refuses ``activation_dynamics = true``)."""
+    opt = study.optimization
+    if muscle_set is None:
+        if opt.activation_dynamics:
+            raise study.error("optimization.activation_dynamics", "needs muscles",
+                              fix="add muscles = …, or remove activation_dynamics")
+        return None
+    if muscle_set.model == "thelen2003":
+        for name in ("tau_rise", "tau_fall"):
+            if getattr(opt, name) is not None:
+                raise study.error(f"optimization.{name}", f"{Path(study.muscles).name} is a thelen2003 muscle set: "
+                                  "each muscle's activation_time_constant and deactivation_time_constant apply",
+                                  fix=f"remove {name} (or change the muscles' time constants in their thelen2003 "
+                                      "tables)")
+    return muscle_set_dynamics(muscle_set, opt.tau_rise, opt.tau_fall)
+
+
 def build(study: InverseSettings) -> InverseSetup:
     """Model, constraints, motion, loads, paths and options of an inverse study (validated).
 
@@ -314,14 +361,17 @@ def build(study: InverseSettings) -> InverseSetup:
     drivers = [AngleDriver(j) for j in model.moving_joints] + [PoseDriver(link) for link in poses]
     cs = ConstraintSet(model, drivers)
     motion = DriverMotion(times, angles=angles, poses=poses, source=str(study.file))
-    ground_reactions, skipped = _ground_reactions(study, model, times)
+    reactions, skipped = ground_reaction_sampler(study, model, times)
+    ground_reactions = reactions(times)
     loads = Loads(gravity=study.gravity, point_loads=point_loads(study, model), ground_reactions=ground_reactions)
     opt, fatigue = study.optimization, study.fatigue
     bounded = tuple(j for j, d in study.drivers.items() if d.bounded) if muscle_set else ()
     options = MuscleIDOptions(
         cost=opt.cost, epsilon=opt.epsilon, bounded=bounded, physiological=opt.physiological,
         semantics=opt.semantics, mode="reserves" if opt.reserves else "strict",
-        fatigue=fatigue.enabled, ceiling=fatigue.ceiling, rest_recovery=fatigue.rest_recovery)
+        fatigue=fatigue.enabled, ceiling=fatigue.ceiling, rest_recovery=fatigue.rest_recovery,
+        activation_dynamics=_activation_dynamics(study, muscle_set), rate_bounds=opt.activation_dynamics,
+        initial_activation=opt.initial_activation)
     return InverseSetup(model, cs, motion, loads, muscle_set, paths, options, skipped,
                         _muscle_groups(study, muscle_set), pose_coordinates)
 
@@ -440,6 +490,24 @@ def coordinate_forces(run: InverseRun, arms: dict[str, np.ndarray] | None = None
     return out
 
 
+def _time_constants(options: MuscleIDOptions) -> list[float] | None:
+    """[tau_rise, tau_fall] [s] of a thesis muscle set's activation dynamics (one pair for every muscle); None for a
+    thelen2003 set (each muscle's own) or without muscles."""
+    dynamics = options.activation_dynamics
+    if dynamics is None or dynamics.model != "thesis":
+        return None
+    return [float(dynamics.tau_rise[0]), float(dynamics.tau_fall[0])]
+
+
+def _unreachable_frames(result: MuscleIDResult) -> int:
+    """The solved frames whose excitation to the next frame lies outside [0, 1] (by more than 1e-6): the activations
+    no physiological excitation produces (never with activation_dynamics, always possible without)."""
+    if result.excitation is None or result.n_solved < 2:
+        return 0
+    u = result.excitation[:result.n_solved - 1]
+    return int(np.count_nonzero(np.any((u < -1e-6) | (u > 1 + 1e-6), axis=1)))
+
+
 def run_status(result: MuscleIDResult) -> str:
     """How the run ended: a key of :data:`RUN_STATUSES`."""
     if result.failure is None:
@@ -502,6 +570,9 @@ def run(study: InverseSettings, out: Path) -> dict:
         "failure_time_s": failure_time,
         "failure_reason": res.failure[2] if res.failure else None,
         "infeasible_frames": sum(s in ("infeasible", "reserve") for s in res.status),
+        "activation_dynamics": options.rate_bounds,
+        "activation_time_constants_s": _time_constants(options),
+        "unreachable_excitation_frames": _unreachable_frames(res),
         "full_activation_time_s": full_activation_times(res, setup.muscle_set),
         "max_reserve_Nm": float(np.nanmax(res.reserve[:n])) if res.reserve.size and n else 0.0,
         "qp_iterations_mean": float(np.mean(res.iterations[:n])) if n else 0.0,

@@ -18,6 +18,7 @@ from muscles.fatigue import CEILINGS
 from muscles.parameters import FiberType
 from pipeline.errors import InputError, check_name
 from pipeline.multibody.forward_dynamics import IntegratorSettings
+from pipeline.musculoskeletal.activation_dynamics import DEFAULT_TAU_FALL, DEFAULT_TAU_RISE
 from pipeline.musculoskeletal.activation_sources import INTERPOLATIONS
 from pipeline.musculoskeletal.fibers import SEMANTICS
 from pipeline.musculoskeletal.muscle_set import fiber_types_from_spec
@@ -204,6 +205,23 @@ class OptimizationSettings:
     minimum_activation: float | None = key("the activation floor of every muscle (OpenSim's static optimisation: "
                                            "min_control, by default Thelen2003Muscle's minimum_activation 0.01)",
                                            None, minimum=0.0, maximum=1.0, default_text="each muscle's a_min")
+    activation_dynamics: bool = key("bound each frame's activations by what activation dynamics reach from the "
+                                    "previous frame's with excitations in [0, 1] over the frame step (Modified Static "
+                                    "Optimization, thesis §5.2; docs/mso.md)", False)
+    initial_activation: float | None = key("with activation_dynamics: every muscle's activation one frame step before "
+                                           "the first frame, which bounds the first frame (taken within each "
+                                           "muscle's [a_min, a_max])", None, minimum=0.0, maximum=1.0,
+                                           default_text="none: the first frame is free")
+    tau_rise: float | None = key("activation time constant of Eq. 2.1 for every muscle of a thesis muscle set (the "
+                                 "rate bounds and the excitations); a thelen2003 set gives each muscle's own",
+                                 None, unit="s", above=0.0, default_text=f"{DEFAULT_TAU_RISE:g}")
+    tau_fall: float | None = key("deactivation time constant of Eq. 2.1, as tau_rise", None, unit="s", above=0.0,
+                                 default_text=f"{DEFAULT_TAU_FALL:g}")
+
+    def check(self) -> None:
+        if self.initial_activation is not None and not self.activation_dynamics:
+            raise InputError("has no effect without activation_dynamics = true", item="initial_activation",
+                             fix="add activation_dynamics = true, or remove initial_activation")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -254,8 +272,8 @@ class ActivationSettings:
     interpolation: str = key('between the rows of an activation table: "pchip" (C¹, stays in [0, 1]), "linear", '
                              'or "cubic" (C² spline clipped to [0, 1], for smooth tables)', "pchip",
                              choices=INTERPOLATIONS)
-    tau_rise: float = key("activation time constant (excitation only)", 0.015, unit="s", above=0.0)
-    tau_fall: float = key("deactivation time constant (excitation only)", 0.05, unit="s", above=0.0)
+    tau_rise: float = key("activation time constant (excitation only)", DEFAULT_TAU_RISE, unit="s", above=0.0)
+    tau_fall: float = key("deactivation time constant (excitation only)", DEFAULT_TAU_FALL, unit="s", above=0.0)
     initial: float | None = key("a(t0) (excitation only)", None, minimum=0.0, maximum=1.0, default_text="u(t0)")
 
 
@@ -321,23 +339,90 @@ class SceneSettings:
     capsule: tuple[CapsuleSettings, ...] = key("capsules", ())
 
 
+def _results_folder(file: Path, item: str, value) -> Path:
+    """A results folder named by a study file (relative to its folder), which must exist."""
+    if not isinstance(value, str):
+        raise InputError(f"must be a folder name (a string), got {value!r}", file=file, item=item)
+    path = (Path(file).parent / value).resolve()
+    if not path.is_dir():
+        problem = f"{path} is a file, not a results folder" if path.exists() else f"folder not found: {path}"
+        raise InputError(problem, file=file, item=item,
+                         fix="run the inverse study first (python -m pipeline run STUDY --out DIR) and name DIR, "
+                             "relative to this study file")
+    return path
+
+
+ROUND_TRIP_SOURCES = ("excitation", "activation")
+"""What a round trip takes from the inverse run's ``muscles.csv``: ``<muscle>.excitation`` or ``.activation``."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class InverseRunSettings:
+    """A round trip: the excitations or activations an inverse study solved drive this forward run, with that
+    study's limb, muscles, gravity, loads (point loads and measured ground reactions, sampled during the
+    run) and prescribed base (its floating joint's pose driver), from the state of its kinematics at the
+    first frame; the joints' angles are compared with the inverse run's (round_trip.csv; docs/mso.md)."""
+
+    study: Path = key("the inverse study file, relative to this study file")
+    results: Path = key("the results folder its run wrote (python -m pipeline run STUDY --out DIR), relative to this "
+                        "study file", parse=_results_folder, type_text="folder")
+    use: str = key('"excitation": its `<muscle>.excitation` columns, held from frame to frame, through activation '
+                   'dynamics (exact; with the inverse study\'s time constants); "activation": its activations, '
+                   "interpolated", "excitation", choices=ROUND_TRIP_SOURCES)
+    interpolation: str = key('with use = "activation": between the frames, "pchip", "linear" or "cubic"', "pchip",
+                             choices=INTERPOLATIONS)
+    driver_torques: bool = key("apply the inverse run's driver efforts (joint_moments.csv: .driver + .reserve, "
+                               "cubic spline between frames) as joint torques: the free drivers' (the gait leg's "
+                               "hips), the bounded drivers' (within ±ε) and any reserves", True)
+    start: float | None = key("first frame: the first frame of the inverse run at or after it", None, unit="s",
+                              default_text="the inverse run's first")
+    end: float | None = key("last frame: the last frame of the inverse run at or before it", None, unit="s",
+                            default_text="the inverse run's last solved")
+
+    def check(self) -> None:
+        if self.start is not None and self.end is not None and not self.end > self.start:
+            raise InputError(f"must be after start = {self.start}, got {self.end}", item="end")
+
+
+FROM_THE_INVERSE_STUDY = ("urdf", "muscles", "gravity", "physiological", "time", "activations", "initial", "load",
+                          "fatigue")
+"""The keys of a forward study that a round trip (``[inverse]``) takes from the inverse study and its run."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class ForwardSettings(StudySettings):
-    """Forward dynamics driven by muscle activations, the thesis's "MOTION" analysis (§3.6, §4.1):
-    :mod:`pipeline.studies.forward`."""
+    """Forward dynamics driven by muscle activations, the thesis's "MOTION" analysis (§3.6, §4.1), or a round
+    trip from an inverse study's results (``[inverse]``): :mod:`pipeline.studies.forward`."""
 
-    urdf: Path = key("the mechanism, relative to the study file; its root link is ground")
-    muscles: Path = key("the muscle set")
+    urdf: Path | None = key("the mechanism, relative to the study file; its root link is ground", None,
+                            default_text="**required** without [inverse]")
+    muscles: Path | None = key("the muscle set", None, default_text="**required** without [inverse]")
     gravity: Vector3 = key("gravity, in ground", (0.0, 0.0, -9.81), unit="m/s²")
     physiological: bool = key("false: F̂_CE = F0 and F_PE = 0 (ideal force generators)", True)
-    time: TimeSettings = key("the output frames")
-    activations: ActivationSettings = key("the prescribed activations")
+    time: TimeSettings | None = key("the output frames", None, default_text="**required** without [inverse]")
+    activations: ActivationSettings | None = key("the prescribed activations", None,
+                                                 default_text="**required** without [inverse]")
+    inverse: InverseRunSettings | None = key("a round trip: everything above from an inverse study and its results "
+                                             "folder (then none of the keys above may be given)", None)
     initial: InitialStateSettings = key("the initial state", default_factory=InitialStateSettings)
     load: tuple[PointLoadSettings, ...] = key("constant point loads", ())
     integrator: IntegratorSettings = key("the integrator", default_factory=IntegratorSettings)
-    fatigue: ForwardFatigueSettings = key("fatigue along the activations", default_factory=ForwardFatigueSettings)
+    fatigue: ForwardFatigueSettings = key("fatigue along the activations (a round trip: the inverse run's "
+                                          "compartments)", default_factory=ForwardFatigueSettings)
     cardioid: CardioidSettings | None = key("the verification picture", None)
     scene: SceneSettings = key("extra shapes", default_factory=SceneSettings)
+
+    def check(self) -> None:
+        if self.inverse is None:
+            for name in ("urdf", "muscles", "time", "activations"):
+                if getattr(self, name) is None:
+                    raise InputError("missing", item=name, fix=f"add '{name}' to the study file (or run a round "
+                                                                "trip from an inverse study with [inverse])")
+            return
+        given = [name for name in FROM_THE_INVERSE_STUDY if name in self.document]
+        if given:
+            raise InputError("is the inverse study's in a round trip ([inverse])", item=given[0],
+                             fix=f"remove '{given[0]}' (the run takes it from {self.inverse.study.name})")
 
 
 # ---------------------------------------------------------------------------

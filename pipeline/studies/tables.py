@@ -30,6 +30,9 @@ MUSCLE_QUANTITIES = {
     "length": ("m", "fiber length L"),
     "velocity": ("m/s", "fiber lengthening rate dL/dt (positive eccentric)"),
     "activation": ("-", "activation a"),
+    "excitation": ("-", "neural excitation u held from this frame to the next that carries the activation there "
+                        "(inverse activation dynamics, Eq. 2.1 or Thelen2003's; the last frame repeats the one "
+                        "before); outside [0, 1] where no physiological excitation reaches the next activation"),
     "force": ("N", "total fiber force F = F_PE + F_CE (Eq. 2.4)"),
     "fhat_ce": ("N", "fresh available contractile force Fhat_CE (thesis: F_L F_V / F0, Eq. 2.7; thelen2003: "
                      "F0 f_L f_V at full activation), along the fiber"),
@@ -51,9 +54,11 @@ def muscle_table(title: str, result, names, n: int | None = None) -> Table:
     """The muscles table of the first ``n`` frames (all by default) of an inverse or forward result
     (:class:`~pipeline.analyses.muscle_inverse_dynamics.MuscleIDResult` or
     :class:`~pipeline.analyses.muscle_forward_dynamics.MuscleForwardResult`: both carry ``time``,
-    ``fibers``, ``activation``, ``force``, ``f_ce``, ``MA``, ``MR``, ``MF`` and ``rc``)."""
+    ``fibers``, ``activation``, ``excitation`` (None: no column), ``force``, ``f_ce``, ``MA``, ``MR``, ``MF``
+    and ``rc``)."""
     fib = result.fibers
     values = {"length": fib.length, "velocity": fib.velocity, "activation": result.activation,
+              "excitation": result.excitation,
               "force": result.force, "fhat_ce": fib.fhat_ce, "f_ce": result.f_ce, "f_pe": fib.f_pe,
               "tendon_force": result.force * fib.transmission, "path_length": fib.path_length,
               "tendon_length": fib.tendon_length, "pennation": fib.pennation,
@@ -63,6 +68,8 @@ def muscle_table(title: str, result, names, n: int | None = None) -> Table:
     desc = {"time": "time"}
     for m, name in enumerate(names):
         for q, (unit, text) in MUSCLE_QUANTITIES.items():
+            if values[q] is None:
+                continue
             column = f"{name}.{q}"
             columns[column] = np.asarray(values[q])[:n, m]
             units[column] = unit

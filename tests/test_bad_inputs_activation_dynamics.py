@@ -1,0 +1,69 @@
+"""The bad-input catalogue (tests/catalogue.py), part "activation dynamics" (issue 17): the keys of
+Modified Static Optimization in an inverse study (``[optimization] activation_dynamics``,
+``initial_activation``, ``tau_rise``, ``tau_fall``).
+
+Each case copies the robots it needs, makes its edits, runs one command line and checks exit code 2,
+one line on stderr naming the file, the item and the fix, and a file system left as it was.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.test_bad_inputs_studies import HOLD, Case, hold, run
+
+pytestmark = pytest.mark.catalogue
+
+ARM26_STUDY = "robots/arm26/hold.toml"
+ARM26_HOLD = """analysis = "inverse"
+urdf = "arm26.urdf"
+muscles = "muscles.toml"
+[time]
+start = 0.0
+end = 0.1
+step = 0.01
+[drivers.r_shoulder_elev]
+angle_deg = 0.0
+[drivers.r_elbow_flex]
+angle_deg = 90.0
+bounded = true
+[optimization]
+activation_dynamics = true
+"""
+
+
+def optimization(lines: str) -> tuple:
+    """The hold with ``lines`` added at the top of its [optimization] table."""
+    return hold((HOLD, "[optimization]\n", "[optimization]\n" + lines + "\n"))
+
+
+CASES = [
+    Case("mso/initial_activation without activation_dynamics", ("upper_limb",),
+         optimization("initial_activation = 0.1"),
+         run(HOLD), ("hold_150N.toml", "optimization.initial_activation", "activation_dynamics = true")),
+    Case("mso/initial_activation above 1", ("upper_limb",),
+         optimization("activation_dynamics = true\ninitial_activation = 1.5"),
+         run(HOLD), ("hold_150N.toml", "optimization.initial_activation", "1.5")),
+    Case("mso/activation_dynamics not a boolean", ("upper_limb",), optimization('activation_dynamics = "yes"'),
+         run(HOLD), ("hold_150N.toml", "optimization.activation_dynamics", "true")),
+    Case("mso/activation_dynamics misspelt", ("upper_limb",), optimization("activation_dynamic = true"),
+         run(HOLD), ("hold_150N.toml", "activation_dynamic", "activation_dynamics")),
+    Case("mso/tau_rise zero", ("upper_limb",), optimization("tau_rise = 0.0"),
+         run(HOLD), ("hold_150N.toml", "optimization.tau_rise", "0")),
+    Case("mso/tau_fall negative", ("upper_limb",), optimization("tau_fall = -0.05"),
+         run(HOLD), ("hold_150N.toml", "optimization.tau_fall", "-0.05")),
+    Case("mso/activation_dynamics without muscles", ("upper_limb",),
+         hold((HOLD, 'muscles = "muscles.toml"\n', ""), (HOLD, "[optimization]\n",
+                                                        "[optimization]\nactivation_dynamics = true\n")),
+         run(HOLD), ("hold_150N.toml", "optimization.activation_dynamics", "needs muscles", "muscles =")),
+    Case("mso/tau_rise with a thelen2003 muscle set", ("arm26",),
+         ((ARM26_STUDY, None, ARM26_HOLD + "tau_rise = 0.02\n"),),
+         run(ARM26_STUDY), ("hold.toml", "optimization.tau_rise", "thelen2003", "activation_time_constant")),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_a_bad_activation_dynamics_input_is_refused_in_one_line_and_changes_nothing(workspace, case):
+    result = workspace.run(*case.prepare(workspace))
+    result.refused(2, *case.fragments)
+    workspace.unchanged()
