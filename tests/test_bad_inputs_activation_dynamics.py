@@ -1,6 +1,6 @@
 """The bad-input catalogue (tests/catalogue.py), part "activation dynamics" (issue 17): the keys of
 Modified Static Optimization in an inverse study (``[optimization] activation_dynamics``,
-``initial_activation``, ``tau_rise``, ``tau_fall``).
+``initial_activation``, ``tau_rise``, ``tau_fall``) and of a forward study's round trip (``[inverse]``).
 
 Each case copies the robots it needs, makes its edits, runs one command line and checks exit code 2,
 one line on stderr naming the file, the item and the fix, and a file system left as it was.
@@ -59,6 +59,39 @@ CASES = [
     Case("mso/tau_rise with a thelen2003 muscle set", ("arm26",),
          ((ARM26_STUDY, None, ARM26_HOLD + "tau_rise = 0.02\n"),),
          run(ARM26_STUDY), ("hold.toml", "optimization.tau_rise", "thelen2003", "activation_time_constant")),
+]
+
+TRIP = "robots/upper_limb/flexion_extension_round_trip.toml"
+RESULTS = 'results = "../../results/upper_limb_flexion_extension"'
+
+
+def trip(*edits) -> tuple:
+    """The round trip, its results folder the limb's own (which exists and holds no results)."""
+    return ((TRIP, RESULTS, 'results = "."'),) + edits
+
+
+CASES += [
+    Case("round trip/results folder not found", ("upper_limb",), (),
+         run(TRIP), ("flexion_extension_round_trip.toml", "inverse.results", "folder not found",
+                     "run the inverse study first")),
+    Case("round trip/results folder without muscles.csv", ("upper_limb",), trip(),
+         run(TRIP), ("flexion_extension_round_trip.toml", "inverse.results", "no muscles.csv",
+                     "flexion_extension.toml")),
+    Case("round trip/a key the inverse study gives", ("upper_limb",),
+         trip((TRIP, 'analysis = "forward"', 'analysis = "forward"\nurdf = "upper_limb.urdf"')),
+         run(TRIP), ("flexion_extension_round_trip.toml", "urdf", "round trip", "remove 'urdf'")),
+    Case("round trip/the study is not an inverse study", ("upper_limb", "verification_rig"),
+         trip((TRIP, 'study = "flexion_extension.toml"', 'study = "../verification_rig/cardioid.toml"')),
+         run(TRIP), ("flexion_extension_round_trip.toml", "inverse.study", "not an inverse study",
+                     'analysis = "inverse"')),
+    Case("round trip/use misspelt", ("upper_limb",), trip((TRIP, 'use = "excitation"', 'use = "excitations"')),
+         run(TRIP), ("flexion_extension_round_trip.toml", "inverse.use", "excitation")),
+    Case("round trip/end before start", ("upper_limb",),
+         trip((TRIP, 'use = "excitation"', 'use = "excitation"\nstart = 1.0\nend = 0.5')),
+         run(TRIP), ("flexion_extension_round_trip.toml", "inverse.end", "after start")),
+    Case("forward without [inverse] and without urdf", ("upper_limb",),
+         ((TRIP, None, 'analysis = "forward"\nmuscles = "muscles.toml"\n'),),
+         run(TRIP), ("flexion_extension_round_trip.toml", "urdf", "missing", "[inverse]")),
 ]
 
 

@@ -9,6 +9,13 @@ write: ``summary.json``, ``muscles.csv`` and ``muscles.sto``, ``coordinates.csv`
 [rad], ``<joint>_rate`` [rad/s]), ``motion.png``, ``scene.json`` and, with ``[cardioid]``,
 ``cardioid.png``.
 
+A round trip (``[inverse]``, :func:`build_round_trip`) drives the forward run with the excitations (or the
+activations) an inverse study solved, read from its results folder, on that study's limb and muscles, with
+its gravity, point loads, measured ground reactions (sampled during the run), prescribed base (the floating
+joint's pose driver, if any) and, by default, its drivers' efforts as joint torques, from the state of its
+kinematics at the first frame; ``round_trip.csv`` compares the joints' angles with the inverse run's input
+motion, and the summary gives the largest difference per joint (docs/mso.md).
+
 The summary gives the constraint drift (max |Φ|, max |Φq q̇ − ν| over the frames), the energy
 error when no energy enters (every F_CE = 0: then E must stay constant), otherwise the
 work–energy balance error max |E − E(0) − W_CE| (W_CE by quadrature of the frames, so bounded by
@@ -21,10 +28,12 @@ from __future__ import annotations
 
 import math
 import time as clock
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.interpolate import make_interp_spline
 
 from muscles import hill
 from pipeline.analyses.muscle_forward_dynamics import (
@@ -36,14 +45,15 @@ from pipeline.analyses.muscle_forward_dynamics import (
 from pipeline.errors import SolverFailure
 from pipeline.io.activations import read_activation_table
 from pipeline.io.results_folder import write_summary
-from pipeline.io.tables import write_csv
-from pipeline.multibody.constraints import ConstraintSet
+from pipeline.io.tables import TIME, Table, read_table, write_csv
+from pipeline.multibody.constraints import ConstraintSet, PoseDriver
+from pipeline.multibody.kinematics import DriverMotion, solve_kinematics
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import Model, load_model
 from pipeline.musculoskeletal.activation_sources import ActivationSource
 from pipeline.musculoskeletal.muscle_set import MuscleSet, check_fiber_lengths, load_muscle_set
 from pipeline.musculoskeletal.paths import MusclePaths
-from pipeline.studies import plots, tables
+from pipeline.studies import inverse, plots, tables
 from pipeline.studies.inputs import (
     frame_bytes,
     frame_times,
@@ -55,7 +65,8 @@ from pipeline.studies.inputs import (
     point_loads,
 )
 from pipeline.studies.scenes import capsule_shapes, check_meshes, write_model_scene
-from pipeline.studies.settings import ForwardSettings
+from pipeline.studies.settings import ForwardSettings, InverseSettings
+from pipeline.studies.study_file import load_study
 
 
 @dataclass(frozen=True)
@@ -77,6 +88,28 @@ class ForwardSetup:
     loads: Loads
     extra_shapes: dict
     """``[[scene.capsule]]`` shapes per link."""
+    physiological: bool
+    """False: F̂_CE = F0 and F_PE = 0 (the study's ``physiological``, or the inverse study's in a round trip)."""
+    round_trip: RoundTrip | None = None
+    """What a round trip (``[inverse]``) adds; None otherwise."""
+
+
+@dataclass(frozen=True)
+class RoundTrip:
+    """The inverse run a round trip follows (:func:`build_round_trip`)."""
+
+    inverse_study: Path
+    use: str
+    """"excitation" or "activation": what drives the forward run."""
+    motion: DriverMotion | None
+    """The prescribed base's driver (the inverse study's pose driver, as a function of time); None: a fixed base."""
+    joint_torques: dict
+    """joint → callable(t, q, q̇) → the inverse run's driver effort + reserve [N·m]
+    (none with driver_torques = false)."""
+    ground_reactions: Callable | None
+    """t → the inverse study's measured ground reactions at t; None without [external_loads]."""
+    angles: dict
+    """joint → (n,) [rad]: the inverse run's input motion at the frames."""
 
 
 def _joint_values(study: ForwardSettings, key: str, values: dict[str, float], model: Model) -> dict[str, float]:
@@ -116,7 +149,10 @@ def _activation_source(study: ForwardSettings, names) -> ActivationSource:
 
 
 def build(study: ForwardSettings) -> ForwardSetup:
-    """Model, constraints, paths, muscles, activations, fatigue, loads and the initial state (validated)."""
+    """Model, constraints, paths, muscles, activations, fatigue, loads and the initial state (validated); a round
+    trip's from its inverse study (:func:`build_round_trip`)."""
+    if study.inverse is not None:
+        return build_round_trip(study)
     model = load_model(study.urdf)
     check_meshes(model)
     if model.floating_joint is not None:
@@ -152,17 +188,124 @@ def build(study: ForwardSettings) -> ForwardSetup:
 
     loads = Loads(gravity=study.gravity, point_loads=point_loads(study, model))
     return ForwardSetup(model, ConstraintSet(model, []), muscle_set, paths, times, source, fatigue, q0, qd0, loads,
-                        capsule_shapes(study.scene.capsule))
+                        capsule_shapes(study.scene.capsule), study.physiological)
+
+
+def _results_table(study: ForwardSettings, name: str) -> Table:
+    """``name`` of the round trip's results folder, which must exist."""
+    path = study.inverse.results / name
+    if not path.is_file():
+        raise study.error("inverse.results", f"{path.parent} holds no {name}",
+                          fix=f"name the folder a run of {study.inverse.study.name} wrote "
+                              "(python -m pipeline run STUDY --out DIR)")
+    return read_table(path, allow_nan=True)
+
+
+def _results_columns(study: ForwardSettings, table: Table, columns, rows) -> np.ndarray:
+    """(len(rows), len(columns)) of ``table``, each column required."""
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise study.error("inverse.results", f"{Path(table.source).name} has no column '{missing[0]}'",
+                          fix=f"run {study.inverse.study.name} again with this version of natmus (it writes "
+                              "the excitations beside the activations)")
+    return np.column_stack([table[c][rows] for c in columns])
+
+
+def _spline(t: np.ndarray, values: np.ndarray):
+    """A cubic spline through (t, values) (linear for fewer than four samples), held beyond the ends."""
+    spline = make_interp_spline(t, values, k=3 if len(t) >= 4 else 1)
+    return lambda time, q=None, qd=None: float(spline(np.clip(time, t[0], t[-1])))
+
+
+def build_round_trip(study: ForwardSettings) -> ForwardSetup:
+    """A round trip's set-up (``[inverse]``): the inverse study's model, muscles, loads and prescribed base (built
+    and checked by :func:`pipeline.studies.inverse.build`), its kinematics' state at the first frame, and the
+    excitations or activations (and, with fatigue, the compartments) its run wrote, at its solved frames within
+    [start, end]."""
+    spec = study.inverse
+    inverse_study = load_study(spec.study)
+    if not isinstance(inverse_study, InverseSettings):
+        raise study.error("inverse.study", f"{spec.study.name} is not an inverse study "
+                          f"(analysis = {inverse_study.document.get('analysis')!r})",
+                          fix='name a study file with analysis = "inverse"')
+    setup = inverse.build(inverse_study)
+    if setup.muscle_set is None:
+        raise study.error("inverse.study", f"{spec.study.name} has no muscles",
+                          fix="name an inverse study with muscles")
+    if setup.muscle_set.model != "thesis" or inverse_study.optimization.semantics != "thesis":
+        raise study.error("inverse.study", f"{spec.study.name} uses the '{setup.muscle_set.model}' muscle model with "
+                          f"the '{inverse_study.optimization.semantics}' semantics; forward studies have the thesis's",
+                          fix='name an inverse study of a muscle set with model = "thesis" and semantics = "thesis"')
+    kin = solve_kinematics(setup.cs, setup.motion)
+    names = setup.muscle_set.names
+    muscles = _results_table(study, "muscles.csv")
+    t_all = muscles[TIME]
+    if len(t_all) != len(kin.time) or np.max(np.abs(t_all - kin.time)) > 1e-9 * max(1.0, abs(kin.time[-1])):
+        raise study.error("inverse.results", f"{muscles.source} does not hold the frames of {spec.study.name} "
+                          f"({len(t_all)} rows, {len(kin.time)} frames)",
+                          fix=f"run {spec.study.name} again into that folder, or name the folder its run wrote")
+    activation = _results_columns(study, muscles, [f"{m}.activation" for m in names], slice(None))
+    solved = np.flatnonzero(np.all(np.isfinite(activation), axis=1))
+    lo = -np.inf if spec.start is None else spec.start - 1e-9
+    hi = np.inf if spec.end is None else spec.end + 1e-9
+    rows = solved[(t_all[solved] >= lo) & (t_all[solved] <= hi)]
+    if len(rows) < 2 or np.any(np.diff(rows) != 1):
+        raise study.error("inverse" if spec.start is None and spec.end is None else "inverse.start",
+                          f"the inverse run solved {len(solved)} frames, {len(rows)} of them within [start, end]"
+                          + (" with gaps" if len(rows) >= 2 else ""),
+                          fix="choose start and end within the frames it solved "
+                              f"({t_all[solved[0]]:.6g}–{t_all[solved[-1]]:.6g} s)" if len(solved) else
+                              "make the inverse study solvable first")
+    times = t_all[rows]
+    a = np.clip(activation[rows], 0.0, 1.0)
+    if spec.use == "excitation":
+        u = _results_columns(study, muscles, [f"{m}.excitation" for m in names], rows)
+        dynamics = setup.options.activation_dynamics
+        source = ActivationSource.from_excitations(names, times, u, float(dynamics.tau_rise[0]),
+                                                   float(dynamics.tau_fall[0]), a0=a[0])
+    else:
+        source = ActivationSource(tuple(names), times, a, spec.interpolation)
+    if inverse_study.fatigue.enabled:
+        MA, MR, MF = (_results_columns(study, muscles, [f"{m}.{c}" for m in names], rows) for c in ("MA", "MR", "MF"))
+        fatigue = FatigueHistory(times, MA, MR, MF)
+    else:
+        fatigue = fatigue_history(source, setup.muscle_set.parameters, (times[0], times[-1]), enabled=False)
+
+    model = setup.model
+    poses = inverse.prescribed_base(inverse_study, model)
+    cs = ConstraintSet(model, [PoseDriver(link) for link in poses])
+    motion = DriverMotion(times, poses=poses, source=str(spec.study)) if poses else None
+    torques = {}
+    if spec.driver_torques:
+        moments = _results_table(study, "joint_moments.csv")
+        for joint in model.moving_joints:
+            effort = _results_columns(study, moments, [f"{joint}.driver", f"{joint}.reserve"], rows)
+            effort = np.nan_to_num(effort).sum(axis=1)
+            if np.any(effort != 0.0):
+                torques[joint] = _spline(times, effort)
+    reactions = None
+    if inverse_study.external_loads is not None:
+        reactions = inverse.ground_reaction_sampler(inverse_study, model, times)[0]
+    loads = Loads(gravity=inverse_study.gravity, point_loads=setup.loads.point_loads)
+    first = rows[0]
+    angles = {j: np.atleast_1d(model.joint_angle(kin.q[rows], j)) for j in model.moving_joints}
+    round_trip = RoundTrip(spec.study, spec.use, motion, torques, reactions, angles)
+    return ForwardSetup(model, cs, setup.muscle_set, setup.paths, times, source, fatigue, kin.q[first],
+                        kin.qd[first], loads, capsule_shapes(study.scene.capsule),
+                        inverse_study.optimization.physiological, round_trip)
 
 
 def solve(study: ForwardSettings, setup: ForwardSetup) -> MuscleForwardResult:
     """The muscle-driven motion at the output frames. A failed integration is a :class:`SolverFailure`
     (nothing is written); a motion along which a tendon becomes as long as its path (the rigid tendon
     would be slack) is refused as the inverse studies refuse it (:func:`check_fiber_lengths`)."""
+    trip = setup.round_trip
+    driven = {} if trip is None else dict(motion=trip.motion, joint_torques=trip.joint_torques,
+                                          ground_reactions=trip.ground_reactions)
     try:
         res = muscle_forward_dynamics(setup.cs, setup.paths, setup.activation, setup.q0, setup.qd0, setup.times,
                                       loads=setup.loads, fatigue=setup.fatigue,
-                                      physiological=study.physiological, settings=study.integrator)
+                                      physiological=setup.physiological, settings=study.integrator, **driven)
     except RuntimeError as exc:
         raise SolverFailure(f"{study.file}: integrator: {exc} (check the activations and the initial state, "
                             "or change [integrator] method, rtol or atol)") from None
@@ -217,6 +360,26 @@ def _cardioid_summary(out: Path, study: ForwardSettings, setup: ForwardSetup, re
     }
 
 
+def _round_trip_summary(out: Path, study: ForwardSettings, trip: RoundTrip, res: MuscleForwardResult) -> dict:
+    """round_trip.csv (the joints' angles of the inverse run's input motion and of the forward run, and their
+    difference) and the summary's figures: the largest difference per joint and over all of them [deg]."""
+    columns, units, desc = {TIME: res.time}, {TIME: "s"}, {TIME: "time"}
+    for j, reference in trip.angles.items():
+        for part, values, text in (("inverse", reference, "the inverse run's input angle"),
+                                   ("forward", res.angles[j], "the forward run's angle"),
+                                   ("error", res.angles[j] - reference, "forward − inverse")):
+            columns[f"{j}.{part}"], units[f"{j}.{part}"], desc[f"{j}.{part}"] = values, "rad", f"{j}: {text}"
+    write_csv(Path(out, "round_trip.csv"), Table(columns, units, desc, title=study.title))
+    worst = {j: float(np.degrees(np.max(np.abs(res.angles[j] - ref)))) for j, ref in trip.angles.items()}
+    return {
+        "round_trip_inverse_study": trip.inverse_study.name,
+        "round_trip_driver_torques": sorted(trip.joint_torques),
+        "round_trip_prescribed_base": trip.motion is not None,
+        "round_trip_max_error_deg": worst,
+        "round_trip_max_error_deg_all": max(worst.values()) if worst else 0.0,
+    }
+
+
 def run(study: ForwardSettings, out: Path) -> dict:
     """Set up, solve and write the results of a forward study into the folder ``out``; the summary."""
     started = clock.perf_counter()
@@ -233,16 +396,25 @@ def run(study: ForwardSettings, out: Path) -> dict:
     write_model_scene(out, study.title, model, res.time, res.q, setup.loads, names, res.path_points,
                       setup.extra_shapes)
 
-    spec, fatigue = study.activations, study.fatigue
+    trip = setup.round_trip
+    if trip is None:
+        spec, fatigue = study.activations, study.fatigue
+        kind = spec.kind
+        interpolation = spec.interpolation if kind == "activation" else "excitation (held per sample)"
+        fatigued, ceiling = fatigue.enabled, fatigue.ceiling if fatigue.enabled else None
+    else:
+        kind = trip.use
+        interpolation = study.inverse.interpolation if kind == "activation" else "excitation (held per sample)"
+        fatigued, ceiling = bool(np.any(setup.fatigue.MF)), None
     summary = {
         "title": study.title,
         "analysis": "forward",
         "study": study.file.name,
-        "activation_kind": spec.kind,
-        "interpolation": spec.interpolation if spec.kind == "activation" else "excitation (held per sample)",
-        "physiological": study.physiological,
-        "fatigue": fatigue.enabled,
-        "ceiling": fatigue.ceiling if fatigue.enabled else None,
+        "activation_kind": kind,
+        "interpolation": interpolation,
+        "physiological": setup.physiological,
+        "fatigue": fatigued,
+        "ceiling": ceiling,
         "integrator": study.integrator.method,
         "rtol": study.integrator.rtol,
         "atol": study.integrator.atol,
@@ -265,6 +437,8 @@ def run(study: ForwardSettings, out: Path) -> dict:
         summary[f"{j}_range_rad"] = [float(res.angles[j].min()), float(res.angles[j].max())]
     if study.cardioid is not None:
         summary.update(_cardioid_summary(out, study, setup, res, muscles))
+    if trip is not None:
+        summary.update(_round_trip_summary(out, study, trip, res))
     summary["solve_time_s"] = solve_time
     summary["wall_time_s"] = clock.perf_counter() - started
     write_summary(out, summary)
