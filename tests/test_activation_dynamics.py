@@ -136,8 +136,7 @@ def fast_curl():
     dyn = muscle_set_dynamics(paths.muscle_set)
     runs = {}
     for bounded in (False, True):
-        opts = MuscleIDOptions(bounded=("elbow",), activation_dynamics=dyn, rate_bounds=bounded,
-                               )
+        opts = MuscleIDOptions(bounded=("elbow",), rate_bounds=bounded)
         runs[bounded] = muscle_inverse_dynamics(cs, kin, Loads(point_loads=(LOAD,)), paths, opts)
     return kin.time, dyn, runs
 

@@ -22,13 +22,14 @@ stacked LU, :func:`pipeline.optimization.condensation.frame_condensations`, when
 and regular) and, without fatigue, χ. The loop then holds the QP (warm-started) and, with
 fatigue, RC, χ and the exact fatigue step (over :func:`fatigue_steps`).
 
-Activation dynamics (``options.activation_dynamics``, :mod:`pipeline.musculoskeletal.activation_dynamics`):
-with ``options.rate_bounds`` (Modified Static Optimization, thesis §5.2, Eq. 5.1) each frame's activations
-are bounded by what excitations in [0, 1] can reach from the previous frame's solution over the frame
-step (the exact solution of Eq. 2.1, or of Thelen2003's model, at u = 0 and u = 1), intersected with the
-muscles' own bounds [a_min, a_max]; the first frame is bounded from ``options.initial_activation`` one
-frame step before it, or only by [a_min, a_max] without one. The bounds stay boxes: the QP stays convex.
-After the loop the excitations that carry each frame's activations to the next are computed at once
+Activation dynamics (:mod:`pipeline.musculoskeletal.activation_dynamics`, of the paths' muscle set, with
+``options.tau_rise`` and ``options.tau_fall`` for a thesis set): with ``options.rate_bounds`` (Modified
+Static Optimization, thesis §5.2, Eq. 5.1) each frame's activations are bounded by what excitations in
+[0, 1] can reach from the previous frame's solution over the frame step (the exact solution of Eq. 2.1, or
+of Thelen2003's model, at u = 0 and u = 1), intersected with the muscles' own bounds [a_min, a_max]; the
+first frame is bounded from ``options.initial_activation`` one frame step before it, or only by
+[a_min, a_max] without one. The bounds stay boxes: the QP stays convex. After the loop the excitations
+that carry each frame's activations to the next are computed at once
 (inverse activation dynamics: :attr:`MuscleIDResult.excitation`).
 """
 
@@ -46,7 +47,7 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.multibody.constraints import ConstraintSet
 from pipeline.multibody.kinematics import KinematicsResult
 from pipeline.multibody.loads import Loads
-from pipeline.musculoskeletal.activation_dynamics import ActivationDynamics
+from pipeline.musculoskeletal.activation_dynamics import ActivationDynamics, muscle_set_dynamics
 from pipeline.musculoskeletal.fibers import (
     FiberState,
     contractile_directions,
@@ -76,10 +77,12 @@ class MuscleIDOptions:
         fatigue: fatigue in the loop (muscles without fiber types stay fresh).
         ceiling: recruitment ceiling of the fiber types, "share" or "capacity".
         rest_recovery: Looft et al.'s r (3CC-r), multiplying R at rest.
-        activation_dynamics: the muscles' :class:`ActivationDynamics` (None: no excitations are computed and
-            ``rate_bounds`` is not available).
         rate_bounds: bound each frame's activations by what the activation dynamics reach from the previous
             frame's in the frame step with 0 ≤ u ≤ 1 (Modified Static Optimization); off by default.
+        tau_rise, tau_fall: the activation and deactivation time constants [s] of Eq. 2.1 for every muscle of a
+            thesis muscle set (None: :data:`pipeline.musculoskeletal.activation_dynamics.DEFAULT_TAU_RISE`,
+            ``DEFAULT_TAU_FALL``); must be None for a thelen2003 set, whose muscles have their own
+            (:func:`pipeline.musculoskeletal.activation_dynamics.muscle_set_dynamics`).
         initial_activation: with ``rate_bounds``, the activation [-] of every muscle one frame step before the
             first frame, which bounds the first frame as a previous frame would; None: the first frame is free
             (within [a_min, a_max]).
@@ -96,14 +99,11 @@ class MuscleIDOptions:
     fatigue: bool = False
     ceiling: str = "share"
     rest_recovery: float = 1.0
-    activation_dynamics: ActivationDynamics | None = None
     rate_bounds: bool = False
+    tau_rise: float | None = None
+    tau_fall: float | None = None
     initial_activation: float | None = None
     record_problems: bool = False
-
-    def __post_init__(self):
-        if self.rate_bounds and self.activation_dynamics is None:
-            raise ValueError("rate_bounds needs the muscles' activation_dynamics")
 
 
 class FrameFailure(NamedTuple):
@@ -133,7 +133,7 @@ class MuscleIDResult:
             by activation dynamics with ``options.rate_bounds``; NaN where not solved).
         excitation: (n, n_m) [-] the excitation held from each solved frame to the next that carries its
             activation there (inverse activation dynamics; the last solved frame repeats the one before), NaN
-            where not solved; None without ``options.activation_dynamics``.
+            where not solved; None without muscles.
         problems, solutions: with ``options.record_problems``, the
             :class:`pipeline.optimization.static_optimization.FrameProblem` of every frame the loop
             solved (an infeasible last one included) and its ``FrameSolution``; empty otherwise.
@@ -215,7 +215,7 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
     if not fatigable:   # RC = 1 throughout: χ and F̂_CE of every frame at once (Eq. 3.36)
         chi_frames = np.swapaxes(fibers.direction, 1, 2) * fibers.fhat_ce[:, None, :]
     steps = fatigue_steps(kin.time) if fatigable else None
-    dynamics = options.activation_dynamics if n_m else None
+    dynamics = muscle_set_dynamics(paths.muscle_set, options.tau_rise, options.tau_fall) if n_m else None
     rate_bounded = options.rate_bounds and n_m > 0
     a_min = np.broadcast_to(problem.a_min, (n_m,))
     a_max = np.broadcast_to(problem.a_max, (n_m,))

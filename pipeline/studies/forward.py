@@ -50,6 +50,7 @@ from pipeline.multibody.constraints import ConstraintSet, PoseDriver
 from pipeline.multibody.kinematics import DriverMotion, solve_kinematics
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import Model, load_model
+from pipeline.musculoskeletal.activation_dynamics import muscle_set_dynamics
 from pipeline.musculoskeletal.activation_sources import ActivationSource
 from pipeline.musculoskeletal.muscle_set import MuscleSet, check_fiber_lengths, load_muscle_set
 from pipeline.musculoskeletal.paths import MusclePaths
@@ -260,7 +261,7 @@ def build_round_trip(study: ForwardSettings) -> ForwardSetup:
     a = np.clip(activation[rows], 0.0, 1.0)
     if spec.use == "excitation":
         u = _results_columns(study, muscles, [f"{m}.excitation" for m in names], rows)
-        dynamics = setup.options.activation_dynamics
+        dynamics = muscle_set_dynamics(setup.muscle_set, setup.options.tau_rise, setup.options.tau_fall)
         source = ActivationSource.from_excitations(names, times, u, float(dynamics.tau_rise[0]),
                                                    float(dynamics.tau_fall[0]), a0=a[0])
     else:

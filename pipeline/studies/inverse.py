@@ -42,7 +42,7 @@ from pipeline.multibody.kinematics import DriverMotion, KinematicsResult, solve_
 from pipeline.multibody.loads import GroundReaction, Loads
 from pipeline.multibody.natural_coordinates import Model, load_model
 from pipeline.multibody.rotations import body_fixed_motion
-from pipeline.musculoskeletal.activation_dynamics import ActivationDynamics, muscle_set_dynamics
+from pipeline.musculoskeletal.activation_dynamics import muscle_set_dynamics
 from pipeline.musculoskeletal.muscle_set import MuscleDefinition, MuscleSet, check_fiber_lengths, load_muscle_set
 from pipeline.musculoskeletal.paths import MusclePaths, PathKinematics
 from pipeline.studies import plots, tables
@@ -325,16 +325,15 @@ def _muscle_set(study: InverseSettings) -> MuscleSet | None:
                           fix="give a floor at most every muscle's a_max") from None
 
 
-def _activation_dynamics(study: InverseSettings, muscle_set: MuscleSet | None) -> ActivationDynamics | None:
-    """The muscles' activation dynamics (:mod:`pipeline.musculoskeletal.activation_dynamics`): a thesis set's
-    Eq. 2.1 with ``[optimization] tau_rise, tau_fall``, a thelen2003 set's own (which refuses the two keys);
-    None without muscles (which refuses ``activation_dynamics = true``)."""
+def _check_activation_dynamics(study: InverseSettings, muscle_set: MuscleSet | None) -> None:
+    """Refuse ``[optimization] activation_dynamics = true`` without muscles, and ``tau_rise`` or ``tau_fall``
+    for a thelen2003 muscle set (its muscles have their own time constants)."""
     opt = study.optimization
     if muscle_set is None:
         if opt.activation_dynamics:
             raise study.error("optimization.activation_dynamics", "needs muscles",
                               fix="add muscles = …, or remove activation_dynamics")
-        return None
+        return
     if muscle_set.model == "thelen2003":
         for name in ("tau_rise", "tau_fall"):
             if getattr(opt, name) is not None:
@@ -342,7 +341,6 @@ def _activation_dynamics(study: InverseSettings, muscle_set: MuscleSet | None) -
                                   "each muscle's activation_time_constant and deactivation_time_constant apply",
                                   fix=f"remove {name} (or change the muscles' time constants in their thelen2003 "
                                       "tables)")
-    return muscle_set_dynamics(muscle_set, opt.tau_rise, opt.tau_fall)
 
 
 def build(study: InverseSettings) -> InverseSetup:
@@ -364,13 +362,14 @@ def build(study: InverseSettings) -> InverseSetup:
     reactions, skipped = ground_reaction_sampler(study, model, times)
     ground_reactions = reactions(times)
     loads = Loads(gravity=study.gravity, point_loads=point_loads(study, model), ground_reactions=ground_reactions)
+    _check_activation_dynamics(study, muscle_set)
     opt, fatigue = study.optimization, study.fatigue
     bounded = tuple(j for j, d in study.drivers.items() if d.bounded) if muscle_set else ()
     options = MuscleIDOptions(
         cost=opt.cost, epsilon=opt.epsilon, bounded=bounded, physiological=opt.physiological,
         semantics=opt.semantics, mode="reserves" if opt.reserves else "strict",
         fatigue=fatigue.enabled, ceiling=fatigue.ceiling, rest_recovery=fatigue.rest_recovery,
-        activation_dynamics=_activation_dynamics(study, muscle_set), rate_bounds=opt.activation_dynamics,
+        rate_bounds=opt.activation_dynamics, tau_rise=opt.tau_rise, tau_fall=opt.tau_fall,
         initial_activation=opt.initial_activation)
     return InverseSetup(model, cs, motion, loads, muscle_set, paths, options, skipped,
                         _muscle_groups(study, muscle_set), pose_coordinates)
@@ -490,12 +489,12 @@ def coordinate_forces(run: InverseRun, arms: dict[str, np.ndarray] | None = None
     return out
 
 
-def _time_constants(options: MuscleIDOptions) -> list[float] | None:
+def _time_constants(setup: InverseSetup) -> list[float] | None:
     """[tau_rise, tau_fall] [s] of a thesis muscle set's activation dynamics (one pair for every muscle); None for a
     thelen2003 set (each muscle's own) or without muscles."""
-    dynamics = options.activation_dynamics
-    if dynamics is None or dynamics.model != "thesis":
+    if setup.muscle_set is None or setup.muscle_set.model != "thesis":
         return None
+    dynamics = muscle_set_dynamics(setup.muscle_set, setup.options.tau_rise, setup.options.tau_fall)
     return [float(dynamics.tau_rise[0]), float(dynamics.tau_fall[0])]
 
 
@@ -571,7 +570,7 @@ def run(study: InverseSettings, out: Path) -> dict:
         "failure_reason": res.failure[2] if res.failure else None,
         "infeasible_frames": sum(s in ("infeasible", "reserve") for s in res.status),
         "activation_dynamics": options.rate_bounds,
-        "activation_time_constants_s": _time_constants(options),
+        "activation_time_constants_s": _time_constants(setup),
         "unreachable_excitation_frames": _unreachable_frames(res),
         "full_activation_time_s": full_activation_times(res, setup.muscle_set),
         "max_reserve_Nm": float(np.nanmax(res.reserve[:n])) if res.reserve.size and n else 0.0,
