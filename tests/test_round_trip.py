@@ -110,3 +110,24 @@ def test_a_swing_window_with_the_pelvis_prescribed_follows_every_joint_within_ha
     assert summary["round_trip_prescribed_base"]
     assert {"hip_flexion_r", "hip_adduction_r", "hip_rotation_r"} <= set(summary["round_trip_driver_torques"])
     assert summary["round_trip_max_error_deg_all"] < 0.5
+
+
+def test_a_fatiguing_hold_round_trips_along_the_inverse_runs_compartments(tmp_path):
+    # hold_150N.toml's first second (fatigue in the loop) and its round trip from the activations it solved
+    from tests.catalogue import Workspace
+
+    workspace = Workspace(tmp_path)
+    folder = workspace.robot("upper_limb")
+    workspace.edit(folder / "hold_150N.toml", "end = 100.0", "end = 1.0")
+    assert workspace.run("run", folder / "hold_150N.toml", "--out", folder / "hold").code == 0
+    (folder / "trip.toml").write_text('analysis = "forward"\n[inverse]\nstudy = "hold_150N.toml"\nresults = "hold"\n'
+                                      '[integrator]\nrtol = 1e-8\natol = 1e-8\n')
+    result = workspace.run("run", folder / "trip.toml", "--out", folder / "trip")
+    assert result.code == 0, result.err
+    summary = json.loads((folder / "trip" / "summary.json").read_text())
+    assert summary["fatigue"] is True
+    assert summary["round_trip_max_error_deg"]["elbow"] < 0.5
+    inverse_rc = read_table(folder / "hold" / "muscles.csv")["BIClong.RC"]
+    forward_rc = read_table(folder / "trip" / "muscles.csv")["BIClong.RC"]
+    assert inverse_rc[-1] < 1 - 1e-4                                   # it does fatigue
+    np.testing.assert_allclose(forward_rc, inverse_rc, atol=1e-12)

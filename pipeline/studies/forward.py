@@ -111,6 +111,8 @@ class RoundTrip:
     """t → the inverse study's measured ground reactions at t; None without [external_loads]."""
     angles: dict
     """joint → (n,) [rad]: the inverse run's input motion at the frames."""
+    fatigue: bool
+    """True: the muscles fatigue along the inverse run's compartments (its ``[fatigue] enabled``)."""
 
 
 def _joint_values(study: ForwardSettings, key: str, values: dict[str, float], model: Model) -> dict[str, float]:
@@ -290,7 +292,7 @@ def build_round_trip(study: ForwardSettings) -> ForwardSetup:
     loads = Loads(gravity=inverse_study.gravity, point_loads=setup.loads.point_loads)
     first = rows[0]
     angles = {j: np.atleast_1d(model.joint_angle(kin.q[rows], j)) for j in model.moving_joints}
-    round_trip = RoundTrip(spec.study, spec.use, motion, torques, reactions, angles)
+    round_trip = RoundTrip(spec.study, spec.use, motion, torques, reactions, angles, inverse_study.fatigue.enabled)
     return ForwardSetup(model, cs, setup.muscle_set, setup.paths, times, source, fatigue, kin.q[first],
                         kin.qd[first], loads, capsule_shapes(study.scene.capsule),
                         inverse_study.optimization.physiological, round_trip)
@@ -406,7 +408,7 @@ def run(study: ForwardSettings, out: Path) -> dict:
     else:
         kind = trip.use
         interpolation = study.inverse.interpolation if kind == "activation" else "excitation (held per sample)"
-        fatigued, ceiling = bool(np.any(setup.fatigue.MF)), None
+        fatigued, ceiling = trip.fatigue, None
     summary = {
         "title": study.title,
         "analysis": "forward",
