@@ -189,3 +189,50 @@ def test_an_inverse_study_with_activation_dynamics_writes_bounded_activations_an
     assert np.all(a[1:] >= lo - 1e-6) and np.all(a[1:] <= hi + 1e-6)
     summary = json.loads((workspace.root / "out" / "summary.json").read_text())
     assert summary["activation_dynamics"] is True and summary["infeasible_frames"] == 0
+
+
+ARM26_CURL = """analysis = "inverse"
+urdf = "arm26.urdf"
+muscles = "muscles.toml"
+[time]
+start = 0.0
+end = 0.1
+step = 0.01
+[drivers.r_shoulder_elev]
+angle_deg = 0.0
+[drivers.r_elbow_flex]
+angle_deg = 90.0
+bounded = true
+[[load]]
+link = "r_ulna_radius_hand"
+xyz = [0.0, -0.25, 0.0]
+force = [0.0, -40.0, 0.0]
+[optimization]
+activation_dynamics = true
+initial_activation = 0.01
+"""
+
+
+def test_an_mso_study_of_a_thelen2003_set_bounds_each_muscle_with_its_own_time_constants(workspace):
+    # arm26 holding 40 N, every muscle at its floor 10 ms before the first frame: each frame's activations are
+    # reachable with u in [0, 1] through Thelen2003's model, and its excitations reproduce them through that model
+    folder = workspace.robot("arm26")
+    (folder / "curl.toml").write_text(ARM26_CURL)
+    result = workspace.run("run", folder / "curl.toml", "--out", workspace.root / "out")
+    assert result.code == 0, result.err
+    ms = load_muscle_set(folder / "muscles.toml")
+    arrays = ms.thelen2003_arrays()
+    table = read_table(workspace.root / "out" / "muscles.csv")
+    a = np.column_stack([table[f"{m}.activation"] for m in ms.names])
+    u = np.column_stack([table[f"{m}.excitation"] for m in ms.names])
+    floor = arrays.minimum_activation
+    args = (arrays.activation_time_constant, arrays.deactivation_time_constant, floor)
+    a_prev = np.vstack([np.full(len(ms), 0.01), a[:-1]])
+    lo, hi = th.activation_bounds(np.maximum(a_prev, floor), 0.01, *args)
+    assert np.all(a >= lo - 1e-6) and np.all(a <= hi + 1e-6)
+    assert np.max(a[0]) > 0.1 and np.all(hi[0] < 1.0)           # the flexors rise from the floor within the bound
+    summary = json.loads((workspace.root / "out" / "summary.json").read_text())
+    assert summary["activation_dynamics"] is True and summary["activation_time_constants_s"] is None
+    assert np.all(u >= -1e-6) and np.all(u <= 1 + 1e-6)
+    np.testing.assert_allclose(th.activation_step(np.maximum(a[:-1], floor), u[:-1], 0.01, *args),
+                               np.maximum(a[1:], floor), atol=1e-6)
