@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import pytest
 
+from pipeline.musculoskeletal.muscle_set import load_muscle_set
+from tests.conftest import ROBOTS
 from tests.test_bad_inputs_studies import HOLD, Case, hold, run
 
 pytestmark = pytest.mark.catalogue
@@ -62,6 +64,7 @@ CASES = [
 ]
 
 TRIP = "robots/upper_limb/flexion_extension_round_trip.toml"
+ARM_NAMES = load_muscle_set(ROBOTS / "upper_limb" / "muscles.toml").names
 RESULTS = 'results = "../../results/upper_limb_flexion_extension"'
 
 
@@ -77,6 +80,16 @@ CASES += [
     Case("round trip/results folder without muscles.csv", ("upper_limb",), trip(),
          run(TRIP), ("flexion_extension_round_trip.toml", "inverse.results", "no muscles.csv",
                      "flexion_extension.toml")),
+    Case("round trip/results of another run", ("upper_limb",),
+         trip(("robots/upper_limb/muscles.csv", None, "time,BIClong.activation\n0.0,0.1\n0.01,0.1\n")),
+         run(TRIP), ("flexion_extension_round_trip.toml", "inverse.results", "does not hold the frames",
+                     "2 rows, 401 frames", "run flexion_extension.toml again")),
+    Case("round trip/results without excitations", ("upper_limb",),
+         trip(("robots/upper_limb/muscles.csv", None,
+               "time," + ",".join(f"{m}.activation" for m in ARM_NAMES) + "\n"
+               + "".join(f"{k / 100:.2f}," + ",".join(["0.1"] * len(ARM_NAMES)) + "\n" for k in range(401)))),
+         run(TRIP), ("flexion_extension_round_trip.toml", "inverse.results", "no column 'BIClong.excitation'",
+                     "again into that folder")),
     Case("round trip/a key the inverse study gives", ("upper_limb",),
          trip((TRIP, 'analysis = "forward"', 'analysis = "forward"\nurdf = "upper_limb.urdf"')),
          run(TRIP), ("flexion_extension_round_trip.toml", "urdf", "round trip", "remove 'urdf'")),

@@ -209,8 +209,8 @@ def _results_columns(study: ForwardSettings, table: Table, columns, rows) -> np.
     missing = [c for c in columns if c not in table.columns]
     if missing:
         raise study.error("inverse.results", f"{Path(table.source).name} has no column '{missing[0]}'",
-                          fix=f"run {study.inverse.study.name} again with this version of natmus (it writes "
-                              "the excitations beside the activations)")
+                          fix=f"run {study.inverse.study.name} again into that folder with this version of natmus "
+                              "(it writes the excitations beside the activations)")
     return np.column_stack([table[c][rows] for c in columns])
 
 
