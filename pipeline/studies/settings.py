@@ -222,6 +222,12 @@ class OptimizationSettings:
         if self.initial_activation is not None and not self.activation_dynamics:
             raise InputError("has no effect without activation_dynamics = true", item="initial_activation",
                              fix="add activation_dynamics = true, or remove initial_activation")
+        rise = DEFAULT_TAU_RISE if self.tau_rise is None else self.tau_rise
+        fall = DEFAULT_TAU_FALL if self.tau_fall is None else self.tau_fall
+        if rise > fall:     # Eq. 2.2: c1 = 1/tau_rise - 1/tau_fall >= 0; beyond it some rises have no excitation
+            raise InputError(f"{rise:g} s is longer than tau_fall {fall:g} s (Eq. 2.1 activates faster than it "
+                             "deactivates: c1 = 1/tau_rise - 1/tau_fall >= 0)", item="tau_rise",
+                             fix="give a tau_rise no longer than tau_fall (the thesis's muscles: 0.015 s and 0.05 s)")
 
 
 @dataclass(frozen=True, kw_only=True)
