@@ -1,0 +1,160 @@
+"""Shortest paths over a cylinder and a sphere (pipeline.musculoskeletal.wrapping) against closed forms."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from pipeline.musculoskeletal.wrapping import QUADRANTS, wrap_cylinder, wrap_sphere
+
+RNG = np.random.default_rng(14)
+
+
+def helix_cases(n, radius=0.02):
+    """P, S, the tangent points and the length of paths built from a helix on the cylinder, independently of
+    the module: a helix of turn θ and rise h from T₁, continued by its tangent lines of lengths a₁, a₂."""
+    phi0 = RNG.uniform(-np.pi, np.pi, n)
+    theta = RNG.uniform(0.1, 2.5, n) * RNG.choice([-1.0, 1.0], n)
+    rise = RNG.uniform(-0.03, 0.03, n)
+    z0 = RNG.uniform(-0.01, 0.01, n)
+    a1, a2 = RNG.uniform(0.01, 0.1, (2, n))
+    arc = np.hypot(radius * theta, rise)
+
+    def on_helix(s):                                            # s ∈ [0, 1]: point and unit tangent
+        phi = phi0 + s * theta
+        point = np.stack([radius * np.cos(phi), radius * np.sin(phi), z0 + s * rise], axis=1)
+        tangent = np.stack([-radius * np.sin(phi) * theta, radius * np.cos(phi) * theta, rise], axis=1)
+        return point, tangent / arc[:, None]
+
+    T1, u1 = on_helix(0.0)
+    T2, u2 = on_helix(1.0)
+    P, S = T1 - a1[:, None] * u1, T2 + a2[:, None] * u2
+    # the short way round: the angle between P and S about the axis below π
+    short = np.abs(theta) + np.arctan(np.hypot(*(P[:, :2] - T1[:, :2]).T) / radius) + \
+        np.arctan(np.hypot(*(S[:, :2] - T2[:, :2]).T) / radius) < np.pi - 0.01
+    return P[short], S[short], T1[short], T2[short], (a1 + arc + a2)[short]
+
+
+def great_circle_cases(n, radius=0.03):
+    """The same on a sphere: a great-circle arc of angle θ < π in a random plane, and its tangent lines."""
+    frames = Rotation.random(n, random_state=14).as_matrix()
+    theta = RNG.uniform(0.1, 3.0, n)
+    a1, a2 = RNG.uniform(0.01, 0.1, (2, n))
+
+    def on_circle(angle):
+        e1, e2 = frames[:, :, 0], frames[:, :, 1]
+        point = radius * (np.cos(angle)[:, None] * e1 + np.sin(angle)[:, None] * e2)
+        return point, -np.sin(angle)[:, None] * e1 + np.cos(angle)[:, None] * e2
+
+    T1, u1 = on_circle(np.zeros(n))
+    T2, u2 = on_circle(theta)
+    short = theta + np.arctan(a1 / radius) + np.arctan(a2 / radius) < np.pi - 0.01     # the short way round
+    P, S = T1 - a1[:, None] * u1, T2 + a2[:, None] * u2
+    return P[short], S[short], T1[short], T2[short], (a1 + radius * theta + a2)[short]
+
+
+def test_cylinder_path_is_the_helix_geodesic():
+    P, S, T1, T2, length = helix_cases(400)
+    w = wrap_cylinder(P, S, 0.02, 1.0)
+    assert w.active.all()
+    assert np.max(np.abs(w.length - length)) < 1e-9
+    assert np.max(np.abs(w.t1 - T1)) < 1e-9 and np.max(np.abs(w.t2 - T2)) < 1e-9
+
+
+def test_sphere_path_is_the_great_circle():
+    P, S, T1, T2, length = great_circle_cases(400)
+    w = wrap_sphere(P, S, 0.03)
+    assert w.active.all()
+    assert np.max(np.abs(w.length - length)) < 1e-9
+    assert np.max(np.abs(w.t1 - T1)) < 1e-9 and np.max(np.abs(w.t2 - T2)) < 1e-9
+
+
+@pytest.mark.parametrize("surface", ["cylinder", "sphere"])
+def test_length_gradient_matches_central_differences(surface):
+    P, S, *_ = helix_cases(50) if surface == "cylinder" else great_circle_cases(50)
+    wrap = (lambda p, s: wrap_cylinder(p, s, 0.02, 1.0)) if surface == "cylinder" else \
+        (lambda p, s: wrap_sphere(p, s, 0.03))
+    w = wrap(P, S)
+    h = 1e-6
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = h
+        dP = (wrap(P + e, S).length - wrap(P - e, S).length) / (2 * h)
+        dS = (wrap(P, S + e).length - wrap(P, S - e).length) / (2 * h)
+        assert np.max(np.abs(dP - w.d_first[:, k])) < 1e-7
+        assert np.max(np.abs(dS - w.d_last[:, k])) < 1e-7
+
+
+def sweep(surface, n=20001):
+    """S moved along a line so that the straight segment from P first misses the surface, then cuts it
+    deeply, then misses it on the other side: lengths and ∂L/∂S along the sweep, and the step |ΔS|."""
+    P = np.array([0.08, 0.0, -0.02])
+    s = np.linspace(-0.08, 0.08, n)
+    S = np.stack([np.full(n, -0.08), s, np.full(n, 0.03)], axis=1)
+    w = wrap_cylinder(np.tile(P, (n, 1)), S, 0.02, 1.0) if surface == "cylinder" else \
+        wrap_sphere(np.tile(P, (n, 1)), S, 0.02)
+    return w, s[1] - s[0]
+
+
+@pytest.mark.parametrize("surface", ["cylinder", "sphere"])
+def test_length_is_continuous_where_the_path_starts_touching(surface):
+    """|∂L/∂S| = 1, so no step of the sweep may change L by more than the step: the largest jump of
+    length over the sweep is below it (a jump at the contact would be of the order of the wrap)."""
+    w, step = sweep(surface)
+    assert w.active.any() and not w.active.all()
+    jumps = np.abs(np.diff(w.length))
+    assert jumps.max() <= step * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("surface", ["cylinder", "sphere"])
+def test_length_gradient_is_continuous_where_the_path_starts_touching(surface):
+    """The direction of the last straight part turns smoothly through the contact: its largest change
+    per step stays of the order of the curvature of the straight path's direction (a kink would jump)."""
+    w, step = sweep(surface)
+    turns = np.linalg.norm(np.diff(w.d_last, axis=0), axis=1)
+    contact = np.flatnonzero(np.diff(w.active.astype(int)))
+    assert len(contact) == 2
+    assert turns[contact].max() < 3 * np.median(turns) + 1e-12
+
+
+def test_cylinder_is_inactive_when_the_straight_path_misses_it():
+    P = np.array([[0.05, 0.03, 0.0]])
+    S = np.array([[-0.05, 0.03, 0.01]])
+    w = wrap_cylinder(P, S, 0.02, 1.0)
+    assert not w.active[0]
+    assert w.length[0] == pytest.approx(np.linalg.norm(S - P))
+
+
+def test_cylinder_is_inactive_beyond_its_ends():
+    P = np.array([[0.05, 0.0, 0.3]])
+    S = np.array([[-0.05, 0.001, 0.3]])
+    assert wrap_cylinder(P, S, 0.02, 1.0).active[0]
+    assert not wrap_cylinder(P, S, 0.02, 0.5).active[0]
+
+
+def test_point_inside_the_cylinder_keeps_the_straight_path():
+    w = wrap_cylinder(np.array([[0.01, 0.0, 0.0]]), np.array([[-0.05, 0.0, 0.0]]), 0.02, 1.0)
+    assert not w.active[0]
+
+
+@pytest.mark.parametrize("quadrant", ["y", "-y"])
+def test_cylinder_quadrant_chooses_the_side(quadrant):
+    """The straight path crosses the cylinder just off its axis on the +y side; the quadrant decides which
+    side the path goes round, the tangent points (and the path) on that side."""
+    P = np.array([[0.06, 0.002, 0.0]])
+    S = np.array([[-0.06, 0.002, 0.0]])
+    w = wrap_cylinder(P, S, 0.02, 1.0, QUADRANTS[quadrant])
+    sign = QUADRANTS[quadrant][1]
+    assert w.active[0]
+    assert sign * w.t1[0, 1] > 0 and sign * w.t2[0, 1] > 0
+    free = wrap_cylinder(P, S, 0.02, 1.0)
+    assert free.t1[0, 1] > 0
+    if quadrant == "-y":
+        assert w.length[0] > free.length[0]
+
+
+def test_cylinder_quadrant_wraps_a_path_on_the_forbidden_side():
+    """Both points on the −x side of a +x cylinder: the path goes round the +x side, as OpenSim's."""
+    P = np.array([[-0.05, 0.04, 0.0]])
+    S = np.array([[-0.05, -0.04, 0.0]])
+    w = wrap_cylinder(P, S, 0.02, 1.0, QUADRANTS["x"])
+    assert w.active[0] and w.t1[0, 0] > 0 and w.t2[0, 0] > 0
