@@ -53,6 +53,26 @@ default::
     # activation_time_constant, deactivation_time_constant [s], minimum_activation
     path = [ … ]
 
+A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`; OpenSim's
+WrapCylinder and WrapSphere), declared once in the set and named by the muscles that wrap over them, in
+the order they apply::
+
+    [[surface]]
+    name = "TRI"
+    kind = "cylinder"             # or "sphere"
+    link = "arm"
+    xyz = [0.0028, -0.2919, -0.0069]      # the surface's centre in the link frame [m]
+    rotation = [-0.14, -0.0063, 0.155]    # body-fixed X-Y-Z angles of its axes in the link [rad]
+    radius = 0.016                # [m]
+    length = 0.05                 # cylinder only, along its z axis [m]
+    quadrant = "all"              # the side the path passes: all, x, -x, y, -y (OpenSim's)
+
+    [[muscle]]
+    name = "TRIlat"
+    ...
+    wraps = [ { surface = "TRI", range = [1, 5] } ]     # range: first and last path point (1-based),
+                                                        # optional (default: the whole path)
+
 Muscle and fiber-type names become column labels of the result tables (``<muscle>.force``), so each
 must pass :func:`pipeline.errors.name_problem`: one word, no spaces, commas, quotes, #, =, $, / or \\.
 
@@ -113,6 +133,38 @@ class PathPoint:
         return self.table()(np.clip(float(joint_values[joint]), q[0], q[-1]))
 
 
+SURFACE_KINDS = ("cylinder", "sphere")
+"""The wrapping surfaces a muscle set may declare."""
+
+QUADRANTS = ("all", "x", "-x", "y", "-y", "z", "-z")
+"""The sides a path may be held to (OpenSim's ``quadrant``)."""
+
+
+@dataclass(frozen=True)
+class WrapSurface:
+    """A wrapping surface fixed in ``link``: its centre ``xyz`` [m] and axes (body-fixed X-Y-Z angles
+    ``rotation`` [rad]) in the link frame; ``radius`` [m]; a cylinder's ``length`` along its z axis [m];
+    ``quadrant``, one of :data:`QUADRANTS`."""
+
+    name: str
+    kind: str
+    link: str
+    xyz: tuple[float, float, float]
+    rotation: tuple[float, float, float]
+    radius: float
+    length: float = math.inf
+    quadrant: str = "all"
+
+
+@dataclass(frozen=True)
+class PathWrap:
+    """A muscle's wrap over the surface named ``surface``, applying to the segments between its path points
+    ``range`` = (first, last), 1-based (None: the whole path)."""
+
+    surface: str
+    range: tuple[int, int] | None = None
+
+
 @dataclass(frozen=True)
 class MuscleDefinition:
     """A muscle: its parameters, its path (origin first) and, in a ``thelen2003`` set, its Thelen2003
@@ -121,6 +173,7 @@ class MuscleDefinition:
     parameters: MuscleParameters
     path: tuple[PathPoint, ...]
     thelen2003: Thelen2003Parameters | None = None
+    wraps: tuple[PathWrap, ...] = ()
 
     @property
     def name(self) -> str:
@@ -130,11 +183,13 @@ class MuscleDefinition:
 @dataclass(frozen=True)
 class MuscleSet:
     """The muscles of a limb, in file order, and their model (one of :data:`MODELS`): a ``thelen2003``
-    set gives every muscle its Thelen2003 parameters, a ``thesis`` set none."""
+    set gives every muscle its Thelen2003 parameters, a ``thesis`` set none. ``surfaces``: the wrapping
+    surfaces the muscles' ``wraps`` name."""
 
     muscles: tuple[MuscleDefinition, ...]
     source: str = ""
     model: str = "thesis"
+    surfaces: tuple[WrapSurface, ...] = ()
 
     def __post_init__(self):
         if self.model not in MODELS:
@@ -163,12 +218,12 @@ class MuscleSet:
         raise KeyError(name)
 
     def subset(self, names: list[str]) -> MuscleSet:
-        return MuscleSet(tuple(self[n] for n in names), self.source, self.model)
+        return MuscleSet(tuple(self[n] for n in names), self.source, self.model, self.surfaces)
 
     def with_parameters(self, **changes) -> MuscleSet:
         """The same muscles with ``changes`` applied to every muscle's parameters (e.g. ``a_min=0.01``)."""
         return MuscleSet(tuple(replace(m, parameters=replace(m.parameters, **changes)) for m in self.muscles),
-                         self.source, self.model)
+                         self.source, self.model, self.surfaces)
 
     def thelen2003_arrays(self) -> Thelen2003Arrays | None:
         """The stacked Thelen2003 parameters of a ``thelen2003`` set; None for a ``thesis`` set."""
@@ -179,8 +234,10 @@ class MuscleSet:
 
 _NUMBER_FIELDS = ("F0", "L0", "tendon_length", "pennation", "Ldot0", "a_min", "a_max")
 _FATIGUE_FIELDS = ("F", "R", "LD", "LR")
-_MUSCLE_FIELDS = ("name", "path", "fatigue", "fiber_types", "thelen2003") + _NUMBER_FIELDS
-_SET_FIELDS = ("model", "defaults", "muscle", "source")
+_MUSCLE_FIELDS = ("name", "path", "fatigue", "fiber_types", "thelen2003", "wraps") + _NUMBER_FIELDS
+_SET_FIELDS = ("model", "defaults", "muscle", "surface", "source")
+_SURFACE_FIELDS = ("name", "kind", "link", "xyz", "rotation", "radius", "length", "quadrant")
+_WRAP_FIELDS = ("surface", "range")
 _POINT_FIELDS = ("link", "xyz", "active", "moving")
 _MOVING_FIELDS = ("joint", "q", "x", "y", "z", "dx", "dy", "dz")
 
@@ -265,6 +322,69 @@ def _path_point(file, item, k, p) -> PathPoint:
     return PathPoint(str(p["link"]), xyz, active, moving, slopes)
 
 
+def _triple(file, item, name, value) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise InputError(f"{name} must be three numbers, got {value!r}", file=file, item=item)
+    return tuple(_number(file, item, name, v) for v in value)
+
+
+def _surfaces(file, entries) -> tuple[WrapSurface, ...]:
+    """The ``[[surface]]`` tables: every field checked (module docstring)."""
+    if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
+        raise InputError("must be a list of tables", file=file, item="surface", fix="write each as [[surface]]")
+    out = []
+    for k, e in enumerate(entries):
+        name = e.get("name")
+        check_name(name, file=file, item=f"surface {name!r}" if isinstance(name, str) and name else f"surface #{k + 1}")
+        item = f"surface '{name}'"
+        _known_fields(file, item, e, _SURFACE_FIELDS)
+        if name in {s.name for s in out}:
+            raise InputError("defined twice", file=file, item=item, fix="give each surface its own name")
+        missing = [f for f in ("kind", "link", "xyz", "rotation", "radius") if f not in e]
+        if missing:
+            raise InputError(f"missing {', '.join(missing)}", file=file, item=item)
+        if e["kind"] not in SURFACE_KINDS:
+            raise InputError(f"unknown kind {e['kind']!r}", file=file, item=item,
+                             fix="use " + " or ".join(f'"{c}"' for c in SURFACE_KINDS))
+        if e.get("quadrant", "all") not in QUADRANTS:
+            raise InputError(f"unknown quadrant {e['quadrant']!r}", file=file, item=item,
+                             fix="use " + ", ".join(f'"{c}"' for c in QUADRANTS))
+        if ("length" in e) != (e["kind"] == "cylinder"):
+            raise InputError("a cylinder needs a length [m], a sphere has none", file=file, item=item)
+        radius = _number(file, item, "radius", e["radius"])
+        length = _number(file, item, "length", e["length"]) if "length" in e else math.inf
+        if not radius > 0 or not length > 0:
+            raise InputError("radius and length must be positive [m]", file=file, item=item)
+        out.append(WrapSurface(name, e["kind"], str(e["link"]), _triple(file, item, "xyz", e["xyz"]),
+                               _triple(file, item, "rotation", e["rotation"]), radius, length,
+                               e.get("quadrant", "all")))
+    return tuple(out)
+
+
+def _wraps(file, item, spec, surfaces, n_points) -> tuple[PathWrap, ...]:
+    """A muscle's ``wraps`` list: surfaces declared in the set, ranges within its path."""
+    if not isinstance(spec, list) or not all(isinstance(w, dict) for w in spec):
+        raise InputError("wraps must be a list of tables", file=file, item=item,
+                         fix='write wraps = [{ surface = "name", range = [first, last] }]')
+    out = []
+    for k, w in enumerate(spec):
+        label = f"{item}: wrap {k + 1}"
+        _known_fields(file, label, w, _WRAP_FIELDS)
+        if w.get("surface") not in surfaces:
+            raise InputError(f"surface {w.get('surface')!r} is not declared", file=file, item=label,
+                             fix="use one of: " + (", ".join(sorted(surfaces)) or "(none: add a [[surface]])"))
+        point_range = None
+        if "range" in w:
+            r = w["range"]
+            if (not isinstance(r, list) or len(r) != 2 or not all(isinstance(v, int) and not isinstance(v, bool)
+                                                                   for v in r) or not 1 <= r[0] < r[1] <= n_points):
+                raise InputError(f"range must be two path point numbers 1 <= first < last <= {n_points}, got {r!r}",
+                                 file=file, item=label)
+            point_range = (r[0], r[1])
+        out.append(PathWrap(w["surface"], point_range))
+    return tuple(out)
+
+
 def _model(file, data: dict) -> str:
     """The set's ``model`` key, checked against :data:`MODELS`."""
     model = data.get("model", "thesis")
@@ -311,6 +431,7 @@ def muscle_set_from_dict(data: dict, file: str | Path = "<muscle set>") -> Muscl
         raise InputError("no [[muscle]] entries", file=file, fix="add at least one [[muscle]] table")
     if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
         raise InputError("must be a list of tables", file=file, item="muscle", fix="write each muscle as [[muscle]]")
+    surfaces = _surfaces(file, data.get("surface", []))
     seen = set()
     muscles = []
     for k, entry in enumerate(entries):
@@ -343,9 +464,10 @@ def muscle_set_from_dict(data: dict, file: str | Path = "<muscle set>") -> Muscl
             raise InputError(f"path has {len(path) if isinstance(path, list) else 0} points, needs at least 2",
                              file=file, item=item, fix="give origin and insertion at least")
         thelen = _thelen2003(file, item, model, defaults, entry)
+        wraps = _wraps(file, item, spec["wraps"], {s.name for s in surfaces}, len(path)) if "wraps" in spec else ()
         muscles.append(MuscleDefinition(params, tuple(_path_point(file, item, j, p) for j, p in enumerate(path)),
-                                        thelen))
-    return MuscleSet(tuple(muscles), str(file), model)
+                                        thelen, wraps))
+    return MuscleSet(tuple(muscles), str(file), model, surfaces)
 
 
 def load_muscle_set(path: str | Path) -> MuscleSet:

@@ -18,6 +18,16 @@ present points:
   rotates the child positively about the joint axis), with the other joint angles held fixed
   (:meth:`pipeline.multibody.natural_coordinates.Model.joint_tangent`).
 
+A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`), in the order
+its ``wraps`` list them, each over the first segment of its range (between its path points, the tangent
+points of the wraps before it included) that it touches at that frame (OpenSim's *mandatory* wrap; OpenSim
+also iterates several wraps on one path up to 8 times until the length settles to 0.5 mm, which is not done
+here). The tangent points T₁, T₂ join the path as points fixed in the surface's link at their current place:
+the part on the surface adds its length to L but nothing to ``∂L/∂q``, exact since L is a minimum over the
+tangent points (envelope theorem, :mod:`~pipeline.musculoskeletal.wrapping`); so the generalised force
+``−(∂L/∂q)ᵀ F`` of Eq. 3.28–3.34 holds with T₁, T₂ among the moving points, and the surface's link takes
+the reaction ``F (u_in − u_out)`` at each of them.
+
 Everything is vectorised over frames: the kinematics of a whole motion is
 known before the per-frame optimisation starts. The muscles whose points are all
 fixed are evaluated together, every point's ``r_k = w_kᵀ Q_e`` stacked once
@@ -33,11 +43,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.interpolate import PPoly
+from scipy.spatial.transform import Rotation
 
 from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.natural_coordinates import GROUND_BODY, Model
-from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint
+from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint, WrapSurface
+from pipeline.musculoskeletal.wrapping import QUADRANTS, wrap_cylinder, wrap_sphere
 
 
 @dataclass(frozen=True)
@@ -78,6 +90,44 @@ class _BoundPoint:
     dC: np.ndarray | None = None             # (3, 3, n_q)
     r0_origin: np.ndarray | None = None
     dr0: np.ndarray | None = None            # (3, 3)
+
+
+@dataclass(frozen=True)
+class _BoundSurface:
+    """A wrapping surface on the model. A point at ``xyz`` in the surface's link lies at
+    ``(C_origin + Σ_c xyz_c dC[c]) q + r0_origin + xyz @ dr0`` [m]; the surface's centre at ``C_centre q +
+    r0_centre`` and its axes (columns of its rotation in ground) at ``axes_map[k] q + axes_offset[k]``.
+    ``rotation`` (3, 3) and ``centre`` (3,): its frame in the link's."""
+
+    surface: WrapSurface
+    C_origin: np.ndarray
+    dC: np.ndarray
+    r0_origin: np.ndarray
+    dr0: np.ndarray
+    rotation: np.ndarray
+    centre: np.ndarray
+    C_centre: np.ndarray
+    r0_centre: np.ndarray
+    axes_map: np.ndarray            # (3 axes, 3, n_q)
+    axes_offset: np.ndarray         # (3 axes, 3)
+
+    def frame(self, q):
+        """The centre (f, 3) and rotation (f, 3, 3) of the surface in ground at the frames q (f, n_q)."""
+        centre = q @ self.C_centre.T + self.r0_centre
+        axes = np.einsum("kiq,fq->fik", self.axes_map, q) + self.axes_offset.T
+        return centre, axes
+
+    def wrap(self, P, S):
+        """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder` or ``wrap_sphere`` of local P, S (f, 3)."""
+        s = self.surface
+        if s.kind == "cylinder":
+            return wrap_cylinder(P, S, s.radius, s.length, QUADRANTS[s.quadrant])
+        return wrap_sphere(P, S, s.radius, QUADRANTS[s.quadrant])
+
+    def link_point_jacobian(self, local):
+        """∂r/∂q (f, 3, n_q) of points at ``local`` (f, 3) in the surface's frame, fixed in its link."""
+        xyz = self.centre + local @ self.rotation.T
+        return self.C_origin[None] + np.einsum("fc,ciq->fiq", xyz, self.dC)
 
 
 @dataclass(frozen=True)
@@ -132,8 +182,16 @@ class MusclePaths:
                                          fix="use one of: " + ", ".join(sorted(known_joints)))
                 bound.append(self._bind(p))
             self._points.append(bound)
+        surfaces = {s.name: s for s in muscle_set.surfaces}
+        for s in surfaces.values():
+            if s.link not in known_links:
+                raise InputError(f"link '{s.link}' is not in {model.file.name}", file=muscle_set.source,
+                                 item=f"surface '{s.name}'", fix="use one of: " + ", ".join(sorted(known_links)))
+        bound_surfaces = {name: self._bind_surface(s) for name, s in surfaces.items()
+                          if any(w.surface == name for m in muscle_set.muscles for w in m.wraps)}
+        self._wraps = [[(bound_surfaces[w.surface], w.range) for w in m.wraps] for m in muscle_set.muscles]
         fixed = [m for m, pts in enumerate(self._points) if all(p.active is None and p.moving_joint is None
-                                                                for p in pts)]
+                                                                for p in pts) and not self._wraps[m]]
         self._general = [m for m in range(len(self._points)) if m not in fixed]
         self._stacked = self._stack(fixed) if fixed else None
         self._angle_joints = sorted({p.active[0] for m in self._general for p in self._points[m] if p.active} |
@@ -156,6 +214,17 @@ class MusclePaths:
         return _BoundPoint(p.link, C, r0, p.active, joint, table, table.derivative(), C_origin,
                            np.array([Ck - C_origin for Ck, _ in slopes]), r0_origin,
                            np.array([rk - r0_origin for _, rk in slopes]))
+
+    def _bind_surface(self, s: WrapSurface) -> _BoundSurface:
+        C_origin, r0_origin = self._affine_parts(s.link, np.zeros(3))
+        slopes = [self._affine_parts(s.link, e) for e in np.eye(3)]
+        dC = np.array([Ck - C_origin for Ck, _ in slopes])
+        dr0 = np.array([rk - r0_origin for _, rk in slopes])
+        rotation = Rotation.from_euler("XYZ", s.rotation).as_matrix()
+        centre = np.asarray(s.xyz, float)
+        return _BoundSurface(s, C_origin, dC, r0_origin, dr0, rotation, centre,
+                             C_origin + np.einsum("c,ciq->iq", centre, dC), r0_origin + centre @ dr0,
+                             np.einsum("ck,ciq->kiq", rotation, dC), rotation.T @ dr0)
 
     def _stack(self, muscles: list[int]) -> _StackedPaths:
         n_q = self.model.n_q
@@ -244,6 +313,8 @@ class MusclePaths:
                 present[:, k] = (angles[joint] >= lo) & (angles[joint] <= hi)
         present[:, 0] = present[:, -1] = True                          # keep at least origin and insertion
         length, gradient = np.empty(n_f), np.empty((n_f, n_q))
+        if self._wraps[m]:
+            return self._wrapped_kinematics(m, q, pos, jac, present)
         for pattern in np.unique(present, axis=0):
             frames = np.all(present == pattern, axis=1)
             idx = np.flatnonzero(pattern)
@@ -263,6 +334,72 @@ class MusclePaths:
                 g += w[:, j] @ Jk if Jk.ndim == 2 else np.einsum("fi,fiq->fq", w[:, j], Jk[frames])
             gradient[frames] = g
         points = pos if present.all() else [pos[f][present[f]] for f in range(n_f)]
+        return [m], length[:, None], gradient[:, None], [points]
+
+    def _wrapped_kinematics(self, m, q, pos, jac, present):
+        """As :meth:`_muscle_kinematics`, for muscle m with wraps: per pattern of present points, the path's
+        nodes (present points, then two tangent points per wrap and candidate segment, at the segment's first
+        point where that wrap does not apply), its straight segments and its parts on surfaces."""
+        n_f, n_q = q.shape
+        length, gradient = np.empty(n_f), np.empty((n_f, n_q))
+        points = [None] * n_f
+        for pattern in np.unique(present, axis=0):
+            frames = np.flatnonzero(np.all(present == pattern, axis=1))
+            qf = q[frames]
+            idx = [int(k) for k in np.flatnonzero(pattern)]
+            if np.any(np.linalg.norm(np.diff(pos[frames][:, idx], axis=1), axis=2) < 1e-12):
+                raise self._coincident_points(m)
+            node_pos = [pos[frames, k] for k in idx]
+            node_jac = [jac[k] if jac[k].ndim == 2 else jac[k][frames] for k in idx]
+            node_of = dict(zip(idx, range(len(idx))))        # path point → node
+            surface = {}                                     # node → (wrap number, length on the surface after it)
+            for w, (bound, point_range) in enumerate(self._wraps[m]):
+                first, last = (0, len(pattern) - 1) if point_range is None else (point_range[0] - 1,
+                                                                                  point_range[1] - 1)
+                inside = [k for k in idx if first <= k <= last]
+                if len(inside) < 2:
+                    continue
+                centre, axes = bound.frame(qf)
+                taken = np.zeros(len(frames), dtype=bool)
+                inserts = []
+                for i in range(node_of[inside[0]], node_of[inside[-1]]):
+                    if i in surface:
+                        continue
+                    P, S = node_pos[i], node_pos[i + 1]
+                    seg = bound.wrap(np.einsum("fij,fi->fj", axes, P - centre),
+                                     np.einsum("fij,fi->fj", axes, S - centre))
+                    use = seg.active & ~taken & (np.linalg.norm(S - P, axis=1) > 1e-12)
+                    taken |= use
+                    inserts.append((i, use, seg))
+                for i, use, seg in reversed(inserts):        # from the last segment: node numbers stay valid
+                    ends = []
+                    for t in (seg.t1, seg.t2):
+                        J = bound.link_point_jacobian(t)
+                        Ji = node_jac[i] if node_jac[i].ndim == 3 else node_jac[i][None]
+                        ends.append((np.where(use[:, None], centre + np.einsum("fij,fj->fi", axes, t), node_pos[i]),
+                                     np.where(use[:, None, None], J, Ji)))
+                    node_pos[i + 1:i + 1] = [e[0] for e in ends]
+                    node_jac[i + 1:i + 1] = [e[1] for e in ends]
+                    surface = {(n + 2 if n > i else n): v for n, v in surface.items()}
+                    surface[i + 1] = (w, np.where(use, seg.surface_length, 0.0))
+                    node_of = {k: (n + 2 if n > i else n) for k, n in node_of.items()}
+            r = np.stack(node_pos, axis=1)                   # (f, nodes, 3)
+            straight = np.array([i not in surface for i in range(r.shape[1] - 1)])
+            seg = np.diff(r, axis=1)
+            seg_len = np.linalg.norm(seg, axis=2) * straight
+            u = np.where(seg_len[..., None] > 1e-12, seg / np.maximum(seg_len, 1e-300)[..., None], 0.0)
+            w_node = np.zeros_like(r)
+            w_node[:, 1:] += u
+            w_node[:, :-1] -= u
+            g = np.zeros((len(frames), n_q))
+            for k, J in enumerate(node_jac):
+                g += w_node[:, k] @ J if J.ndim == 2 else np.einsum("fi,fiq->fq", w_node[:, k], J)
+            length[frames] = seg_len.sum(axis=1) + sum(v for _, v in surface.values())
+            gradient[frames] = g
+            for j, f in enumerate(frames):
+                points[f] = r[j]
+        if len({p.shape for p in points}) == 1:
+            points = np.stack(points)
         return [m], length[:, None], gradient[:, None], [points]
 
     def moment_arms(self, q: np.ndarray, joint: str, kin: PathKinematics | None = None) -> np.ndarray:
