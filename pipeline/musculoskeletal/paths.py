@@ -124,10 +124,33 @@ class _BoundSurface:
             return wrap_cylinder(P, S, s.radius, s.length, QUADRANTS[s.quadrant])
         return wrap_sphere(P, S, s.radius, QUADRANTS[s.quadrant])
 
-    def link_point_jacobian(self, local):
-        """∂r/∂q (f, 3, n_q) of points at ``local`` (f, 3) in the surface's frame, fixed in its link."""
-        xyz = self.centre + local @ self.rotation.T
-        return self.C_origin[None] + np.einsum("fc,ciq->fiq", xyz, self.dC)
+
+
+class _Node:
+    """A point of a wrapped path over the frames of one pattern: its ground ``position`` (f, 3) [m] and either
+    its Jacobian ``jacobian`` ((3, n_q) or (f, 3, n_q)), or, a tangent point, the ``surface`` it lies on, its
+    place ``local`` (f, 3) in the surface's frame, the frames where it is ``use``d and the node it stands
+    on at the others (``fallback``). ``surface_after``: the length (f,) [m] of the path on a surface from
+    this node to the next (None: a straight segment). ``order``: creation order; ``weight``: u_in − u_out."""
+
+    created = 0
+
+    def __init__(self, position, jacobian=None, surface=None, local=None, use=None, fallback=None):
+        self.position, self.jacobian = position, jacobian
+        self.surface, self.local, self.use, self.fallback = surface, local, use, fallback
+        self.surface_after = None
+        self.weight = None
+        _Node.created += 1
+        self.order = _Node.created
+
+    def gradient(self) -> np.ndarray:
+        """This node's part ``weightᵀ ∂r/∂q`` (f, n_q) of ∂L/∂q."""
+        w = self.weight
+        if self.surface is None:
+            return w @ self.jacobian if self.jacobian.ndim == 2 else np.einsum("fi,fiq->fq", w, self.jacobian)
+        b = self.surface
+        xyz = b.centre + self.local @ b.rotation.T                     # in the link frame
+        return w @ b.C_origin + sum(xyz[:, c, None] * (w @ b.dC[c]) for c in range(3))
 
 
 @dataclass(frozen=True)
@@ -338,68 +361,67 @@ class MusclePaths:
 
     def _wrapped_kinematics(self, m, q, pos, jac, present):
         """As :meth:`_muscle_kinematics`, for muscle m with wraps: per pattern of present points, the path's
-        nodes (present points, then two tangent points per wrap and candidate segment, at the segment's first
-        point where that wrap does not apply), its straight segments and its parts on surfaces."""
+        nodes (present points, then the two tangent points of each wrap on each segment it touches at some
+        frame, at the segment's first node at the frames where it does not), its straight segments and its
+        parts on surfaces."""
         n_f, n_q = q.shape
         length, gradient = np.empty(n_f), np.empty((n_f, n_q))
         points = [None] * n_f
-        for pattern in np.unique(present, axis=0):
+        patterns = present[:1] if present.all() else np.unique(present, axis=0)
+        for pattern in patterns:
             frames = np.flatnonzero(np.all(present == pattern, axis=1))
             qf = q[frames]
             idx = [int(k) for k in np.flatnonzero(pattern)]
             if np.any(np.linalg.norm(np.diff(pos[frames][:, idx], axis=1), axis=2) < 1e-12):
                 raise self._coincident_points(m)
-            node_pos = [pos[frames, k] for k in idx]
-            node_jac = [jac[k] if jac[k].ndim == 2 else jac[k][frames] for k in idx]
-            node_of = dict(zip(idx, range(len(idx))))        # path point → node
-            surface = {}                                     # node → (wrap number, length on the surface after it)
-            for w, (bound, point_range) in enumerate(self._wraps[m]):
+            nodes = [_Node(pos[frames, k], jac[k] if jac[k].ndim == 2 else jac[k][frames]) for k in idx]
+            node_of = dict(zip(idx, nodes))                           # path point → node
+            for bound, point_range in self._wraps[m]:
                 first, last = (0, len(pattern) - 1) if point_range is None else (point_range[0] - 1,
                                                                                   point_range[1] - 1)
                 inside = [k for k in idx if first <= k <= last]
                 if len(inside) < 2:
                     continue
+                start, end = nodes.index(node_of[inside[0]]), nodes.index(node_of[inside[-1]])
+                candidates = [i for i in range(start, end) if nodes[i].surface_after is None]
                 centre, axes = bound.frame(qf)
-                taken = np.zeros(len(frames), dtype=bool)
-                inserts = []
-                for i in range(node_of[inside[0]], node_of[inside[-1]]):
-                    if i in surface:
+                P = np.concatenate([nodes[i].position for i in candidates])
+                S = np.concatenate([nodes[i + 1].position for i in candidates])
+                rep = (len(candidates), 1)
+                seg = bound.wrap(np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), P - np.tile(centre, rep)),
+                                 np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), S - np.tile(centre, rep)))
+                usable = (seg.active & (np.linalg.norm(S - P, axis=1) > 1e-12)).reshape(len(candidates), -1)
+                use = usable & (np.cumsum(usable, axis=0) == 1)          # the first segment it touches
+                for c in reversed(range(len(candidates))):                # from the last: node numbers stay valid
+                    if not use[c].any():
                         continue
-                    P, S = node_pos[i], node_pos[i + 1]
-                    seg = bound.wrap(np.einsum("fij,fi->fj", axes, P - centre),
-                                     np.einsum("fij,fi->fj", axes, S - centre))
-                    use = seg.active & ~taken & (np.linalg.norm(S - P, axis=1) > 1e-12)
-                    taken |= use
-                    inserts.append((i, use, seg))
-                for i, use, seg in reversed(inserts):        # from the last segment: node numbers stay valid
-                    ends = []
-                    for t in (seg.t1, seg.t2):
-                        J = bound.link_point_jacobian(t)
-                        Ji = node_jac[i] if node_jac[i].ndim == 3 else node_jac[i][None]
-                        ends.append((np.where(use[:, None], centre + np.einsum("fij,fj->fi", axes, t), node_pos[i]),
-                                     np.where(use[:, None, None], J, Ji)))
-                    node_pos[i + 1:i + 1] = [e[0] for e in ends]
-                    node_jac[i + 1:i + 1] = [e[1] for e in ends]
-                    surface = {(n + 2 if n > i else n): v for n, v in surface.items()}
-                    surface[i + 1] = (w, np.where(use, seg.surface_length, 0.0))
-                    node_of = {k: (n + 2 if n > i else n) for k, n in node_of.items()}
-            r = np.stack(node_pos, axis=1)                   # (f, nodes, 3)
-            straight = np.array([i not in surface for i in range(r.shape[1] - 1)])
+                    i, rows = candidates[c], slice(c * len(frames), (c + 1) * len(frames))
+                    fallback = nodes[i]
+                    ends = [_Node(np.where(use[c][:, None], centre + np.einsum("fij,fj->fi", axes, t[rows]),
+                                           fallback.position), surface=bound, local=t[rows], use=use[c],
+                                  fallback=fallback) for t in (seg.t1, seg.t2)]
+                    ends[0].surface_after = np.where(use[c], seg.surface_length[rows], 0.0)
+                    nodes[i + 1:i + 1] = ends
+            r = np.stack([n.position for n in nodes], axis=1)           # (f, nodes, 3)
+            straight = np.array([n.surface_after is None for n in nodes[:-1]])
             seg = np.diff(r, axis=1)
             seg_len = np.linalg.norm(seg, axis=2) * straight
             u = np.where(seg_len[..., None] > 1e-12, seg / np.maximum(seg_len, 1e-300)[..., None], 0.0)
-            w_node = np.zeros_like(r)
-            w_node[:, 1:] += u
-            w_node[:, :-1] -= u
-            g = np.zeros((len(frames), n_q))
-            for k, J in enumerate(node_jac):
-                g += w_node[:, k] @ J if J.ndim == 2 else np.einsum("fi,fiq->fq", w_node[:, k], J)
-            length[frames] = seg_len.sum(axis=1) + sum(v for _, v in surface.values())
-            gradient[frames] = g
-            for j, f in enumerate(frames):
-                points[f] = r[j]
-        if len({p.shape for p in points}) == 1:
-            points = np.stack(points)
+            weights = np.zeros_like(r)                                 # u_in − u_out per node
+            weights[:, 1:] += u
+            weights[:, :-1] -= u
+            for k, n in enumerate(nodes):
+                n.weight = weights[:, k]
+            for n in sorted((n for n in nodes if n.fallback is not None), key=lambda n: -n.order):
+                n.fallback.weight = n.fallback.weight + np.where(n.use[:, None], 0.0, n.weight)
+                n.weight = np.where(n.use[:, None], n.weight, 0.0)
+            length[frames] = seg_len.sum(axis=1) + sum(n.surface_after for n in nodes if n.surface_after is not None)
+            gradient[frames] = sum(n.gradient() for n in nodes)
+            if len(patterns) == 1:
+                points = r
+            else:
+                for j, f in enumerate(frames):
+                    points[f] = r[j]
         return [m], length[:, None], gradient[:, None], [points]
 
     def moment_arms(self, q: np.ndarray, joint: str, kin: PathKinematics | None = None) -> np.ndarray:

@@ -1,0 +1,57 @@
+"""Muscle paths over wrapping surfaces against the same via-point paths, per frame: arm26's six muscles
+with TRI, TRIlat, TRImed and BRA over its TRI cylinder (tests/test_wrapped_paths.py) against the same set
+without wraps, over an elbow-and-shoulder motion of ``--frames`` frames; alternated, median of ``--repeat``.
+Prints `name: value` lines (times per frame in µs; the ratio wrapped / via points).
+
+    python benchmarks/wrapping.py [--frames 2000] [--repeat 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))    # this checkout's code, not an installed one
+
+from pipeline.multibody.natural_coordinates import load_model  # noqa: E402
+from pipeline.musculoskeletal.paths import MusclePaths  # noqa: E402
+from tests.test_wrapped_paths import BALL, TRI, arm26_set  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--frames", type=int, default=2000)
+    parser.add_argument("--repeat", type=int, default=7)
+    args = parser.parse_args()
+    model = load_model(ROOT / "robots" / "arm26" / "arm26.urdf")
+    t = np.linspace(0.0, 2.0, args.frames)
+    q = model.q_from_joint_angles({"r_shoulder_elev": 0.4 * np.sin(3 * t), "r_elbow_flex": 1.1 + np.sin(2 * t)})
+    qd = np.gradient(q, t, axis=0)
+    cases = {"via_points": MusclePaths(model, arm26_set(TRI, ())),
+             "one_muscle_via_points": MusclePaths(model, arm26_set(TRI, ()).subset(["TRIlat"])),
+             "cylinder": MusclePaths(model, arm26_set(TRI)),
+             "one_muscle_cylinder": MusclePaths(model, arm26_set(TRI).subset(["TRIlat"])),
+             "sphere": MusclePaths(model, arm26_set(BALL))}
+    times = {name: [] for name in cases}
+    for _ in range(args.repeat):
+        for name, paths in cases.items():
+            t0 = time.perf_counter()
+            paths.kinematics(q, qd)
+            times[name].append(time.perf_counter() - t0)
+    per_frame = {name: 1e6 * np.median(v) / args.frames for name, v in times.items()}
+    print(f"frames: {args.frames}")
+    for name, value in per_frame.items():
+        print(f"{name}.us_per_frame: {value:.3f}")
+    print(f"ratio.cylinder_over_via_points: {per_frame['cylinder'] / per_frame['via_points']:.2f}")
+    print(f"ratio.sphere_over_via_points: {per_frame['sphere'] / per_frame['via_points']:.2f}")
+    print(f"ratio.one_muscle_cylinder_over_via_points: "
+          f"{per_frame['one_muscle_cylinder'] / per_frame['one_muscle_via_points']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
