@@ -136,8 +136,8 @@ def test_arm26_muscle_parameters_are_carried_over(arm26):
     assert bra.Ldot0 == pytest.approx(10 * 0.0858, rel=1e-15)
 
 
-def test_wrap_objects_are_refused_without_drop_wrap():
-    with pytest.raises(InputError, match=r"forceset/TRIlong: path wraps over TRI \(WrapCylinder\).*--drop-wrap"):
+def test_wrap_objects_that_cannot_be_imported_are_refused_without_drop_wrap():
+    with pytest.raises(InputError, match=r"forceset/TRIlong/TRIlonghh: WrapEllipsoid is not supported.*--drop-wrap"):
         import_limb(read_osim(ARM), ["base", "r_humerus", "r_ulna_radius_hand"], ["TRIlong"])
 
 

@@ -5,7 +5,9 @@
 muscle (``F0``, ``L0``, ``tendon_length``, ``pennation``, ``Ldot0``; ``a_min``, ``a_max`` when not 0
 and 1; ``fatigue`` for one fiber type of share 1, else ``fiber_types``; in a ``thelen2003`` set its
 ``thelen2003`` table, every parameter) and one ``[[muscle.path]]`` table per point (``link``,
-``xyz``; ``active`` or ``moving``, with its slopes ``dx``, ``dy``, ``dz`` when it has them). TOML written
+``xyz``; ``active`` or ``moving``, with its slopes ``dx``, ``dy``, ``dz`` when it has them); a muscle's
+``wraps`` (``surface``, ``range`` when it has one) and one ``[[surface]]`` table per wrapping surface
+(``name``, ``kind``, ``link``, ``xyz``, ``rotation``, ``radius``, a cylinder's ``length``, ``quadrant``). TOML written
 this way has no comments: what a comment
 would say about the file's origin goes into its ``[source]`` table, which the loader does not
 read. Reading the file back gives the same muscle set, numbers to the bit, except magnitudes below
@@ -19,7 +21,7 @@ from dataclasses import fields
 
 import tomli_w
 
-from pipeline.musculoskeletal.muscle_set import MuscleDefinition, MuscleSet, PathPoint
+from pipeline.musculoskeletal.muscle_set import MuscleDefinition, MuscleSet, PathPoint, WrapSurface
 
 ZERO = 1e-15
 """Numbers of smaller magnitude are written as 0.0."""
@@ -71,7 +73,17 @@ def _muscle_table(m: MuscleDefinition) -> dict:
     if m.thelen2003 is not None:
         table["thelen2003"] = {f.name: number(getattr(m.thelen2003, f.name)) for f in fields(m.thelen2003)}
     table["path"] = [_point_table(q) for q in m.path]
+    if m.wraps:
+        table["wraps"] = [{"surface": w.surface} | ({"range": list(w.range)} if w.range else {}) for w in m.wraps]
     return table
+
+
+def _surface_table(s: WrapSurface) -> dict:
+    table = {"name": s.name, "kind": s.kind, "link": s.link, "xyz": _numbers(s.xyz), "rotation": _numbers(s.rotation),
+             "radius": number(s.radius)}
+    if s.kind == "cylinder":
+        table["length"] = number(s.length)
+    return table | {"quadrant": s.quadrant}
 
 
 def wrapped(text: str) -> str:
@@ -85,5 +97,7 @@ def muscle_set_toml(muscle_set: MuscleSet, source: dict | None = None) -> str:
     document = {"source": source} if source else {}
     if muscle_set.model != "thesis":
         document["model"] = muscle_set.model
+    if muscle_set.surfaces:
+        document["surface"] = [_surface_table(s) for s in muscle_set.surfaces]
     document["muscle"] = [_muscle_table(m) for m in muscle_set.muscles]
     return tomli_w.dumps(document, multiline_strings=True, indent=2)

@@ -35,8 +35,12 @@ into a :class:`~pipeline.musculoskeletal.muscle_set.MuscleSet`. Conventions:
   cubic Hermite interpolation equals OpenSim's functions; a function of higher degree is sampled
   over the coordinate's range finely enough that linear interpolation stays within
   ``SAMPLE_TOLERANCE`` of it;
-- wrap objects cannot be represented by via points: a path with any is an error unless
-  ``drop_wrap``, which imports the straight-line path (OpenSim with wrapping off);
+- a path's ``PathWrap``s over WrapCylinder and WrapSphere objects become its ``wraps``, in order, over
+  ``[[surface]]`` tables of the same name, link (body), translation, rotation, radius, length and quadrant
+  (:mod:`pipeline.musculoskeletal.wrapping`); a PathWrap's ``range`` (1-based PathPointSet numbers, −1: the
+  first or last point) is renumbered on the imported points; an inactive wrap object (``active`` false) is
+  left out, as OpenSim ignores it. WrapEllipsoid and WrapTorus are refused, naming the object, unless
+  ``drop_wrap``, which imports the straight-line path (OpenSim with wrapping off) for every muscle;
 - muscles keep OpenSim's parameters (OpenSim's defaults for those the model omits): Thelen2003Muscles
   make a ``thelen2003`` muscle set, with every Thelen2003 property and the static-optimisation bounds
   (min_control, max_control; by default [minimum_activation, 1]) as a_min, a_max; other classes, or
@@ -73,7 +77,7 @@ from pipeline.io.osim.model import (
 )
 from pipeline.multibody.rotations import rotation_about
 from pipeline.multibody.urdf import CoupledTranslation
-from pipeline.musculoskeletal.muscle_set import MuscleDefinition, MuscleSet, PathPoint
+from pipeline.musculoskeletal.muscle_set import QUADRANTS, MuscleDefinition, MuscleSet, PathPoint, PathWrap, WrapSurface
 
 SAMPLE_TOLERANCE = 1e-7
 """Largest distance [m] between a sampled moving point (linear interpolation) and OpenSim's spline."""
@@ -571,6 +575,7 @@ class ImportedMuscle:
     definition: MuscleDefinition
     source: MuscleSource
     notes: tuple[str, ...]
+    surfaces: tuple[WrapSurface, ...] = ()
 
 
 def muscle_model_of(model: OsimModel, muscles: list[str], requested: str | None) -> str:
@@ -616,17 +621,13 @@ def import_muscle(model: OsimModel, name: str, bodies: set[str], limb_coordinate
         shown = ", ".join(sorted(model.muscles)[:8]) + (", …" if len(model.muscles) > 8 else "")
         raise _error(model, item, "no such muscle in the model", fix=f"choose from {shown}")
     notes, changes = [], []
-    if m.wraps:
+    if m.wraps and drop_wrap:
         objects = ", ".join(f"{w.wrap_object} ({model.wrap_objects[w.wrap_object].kind})" for w in m.wraps)
-        if not drop_wrap:
-            raise _error(model, item, f"path wraps over {objects}, which via points cannot represent",
-                         fix="pass --drop-wrap to import the straight-line path, as OpenSim computes it "
-                             "with wrapping off")
         changes.append(f"wrapping over {objects} dropped: straight segments between the path points")
         notes.append(f"{name}: wrap objects dropped ({objects})")
     values = model.values(welded)
-    path, labels = [], []
-    for p in m.points:
+    path, labels, kept = [], [], []
+    for k, p in enumerate(m.points):
         point_item = f"{item}/{p.name}"
         if p.body not in bodies:
             raise _error(model, point_item, f"point is on body '{p.body}', which is not imported",
@@ -638,12 +639,50 @@ def import_muscle(model: OsimModel, name: str, bodies: set[str], limb_coordinate
             continue
         path.append(point)
         labels.append(label)
+        kept.append(k)
+    wraps, surfaces = _wraps(model, m, item, bodies, kept, notes, changes) if not drop_wrap else ((), ())
     parameters, thelen = muscle_parameters(model, m, muscle_model)
     defaulted = [p for p in m.omitted if thelen is not None or p in MUSCLE_DEFAULTS]   # those the set uses
     if defaulted:
         changes.append("omitted in the model, OpenSim's defaults: " + ", ".join(defaulted))
-    return ImportedMuscle(MuscleDefinition(parameters, tuple(path), thelen),
-                          MuscleSource(m.kind, tuple(labels), tuple(changes)), tuple(notes))
+    return ImportedMuscle(MuscleDefinition(parameters, tuple(path), thelen, wraps),
+                          MuscleSource(m.kind, tuple(labels), tuple(changes)), tuple(notes), surfaces)
+
+
+SURFACE_KINDS = {"WrapCylinder": "cylinder", "WrapSphere": "sphere"}
+"""The OpenSim wrap objects imported, and the muscle set's surface kind of each."""
+
+
+def _wraps(model: OsimModel, m, item: str, bodies: set[str], kept: list[int], notes: list[str],
+           changes: list[str]) -> tuple[tuple[PathWrap, ...], tuple[WrapSurface, ...]]:
+    """The muscle's PathWraps as wraps over surfaces, ranges renumbered on the ``kept`` points (module
+    docstring); a wrap left out is said in ``notes`` and ``changes``."""
+    wraps, surfaces = [], []
+    for w in m.wraps:
+        o = model.wrap_objects[w.wrap_object]
+        if o.kind not in SURFACE_KINDS:
+            raise _error(model, f"{item}/{w.wrap_object}", f"{o.kind} is not supported (WrapCylinder and WrapSphere "
+                         "are)", fix="pass --drop-wrap to import the straight-line path, as OpenSim computes it "
+                                     "with wrapping off")
+        if o.body not in bodies:
+            raise _error(model, f"{item}/{w.wrap_object}", f"wrap object is on body '{o.body}', which is not imported",
+                         fix="add the body to --bodies, or pass --drop-wrap")
+        if o.quadrant not in QUADRANTS:
+            raise _error(model, f"bodyset/{o.body}/{o.name}", f"quadrant '{o.quadrant}' is not known",
+                         fix="use one of " + ", ".join(QUADRANTS))
+        start = 0 if w.range[0] < 1 else w.range[0] - 1
+        end = len(m.points) - 1 if w.range[1] < 1 else w.range[1] - 1
+        inside = [j for j, k in enumerate(kept) if start <= k <= end]
+        if not o.active or len(inside) < 2:
+            why = "inactive in the model" if not o.active else "fewer than two of its range's points are imported"
+            notes.append(f"{m.name}: wrap over {o.name} left out ({why})")
+            changes.append(f"wrap over {o.name} left out ({why})")
+            continue
+        whole = inside[0] == 0 and inside[-1] == len(kept) - 1
+        wraps.append(PathWrap(o.name, None if whole else (inside[0] + 1, inside[-1] + 1)))
+        surfaces.append(WrapSurface(o.name, SURFACE_KINDS[o.kind], o.body, o.translation, o.xyz_body_rotation,
+                                    o.radius, o.length if o.kind == "WrapCylinder" else math.inf, o.quadrant))
+    return tuple(wraps), tuple(surfaces)
 
 
 # --------------------------------------------------------------------------- the limb
@@ -728,6 +767,7 @@ def import_limb(model: OsimModel, bodies: list[str], muscles: list[str], *, name
             imported.append(import_muscle(model, m, set(bodies) | {base}, free, welded, drop_wrap, muscle_model))
             notes += imported[-1].notes
             bar.update(1)
-    muscle_set = MuscleSet(tuple(i.definition for i in imported), str(model.file), muscle_model)
+    surfaces = tuple({s.name: s for i in imported for s in i.surfaces}.values())
+    muscle_set = MuscleSet(tuple(i.definition for i in imported), str(model.file), muscle_model, surfaces)
     return Limb(name, model, tuple(links), tuple(joints), muscle_set, {i.definition.name: i.source for i in imported},
                 welded, tuple(fits), tuple(notes))

@@ -190,11 +190,21 @@ class PathWrap:
 
 @dataclass(frozen=True)
 class WrapObject:
-    """A wrap object (``kind``: WrapCylinder, WrapEllipsoid, …) fixed in ``body``; its shape is not read."""
+    """A wrap object (``kind``: WrapCylinder, WrapSphere, WrapEllipsoid, WrapTorus) fixed in ``body``:
+    ``translation`` [m] and ``xyz_body_rotation`` [rad] in the body frame, ``active``, ``quadrant``
+    (``all``, ``x``, ``-x``, …), and its shape: ``radius`` [m] (cylinder, sphere), ``length`` [m]
+    (cylinder), ``dimensions`` [m] (ellipsoid's semi-axes). Absent properties take OpenSim 4.6's defaults."""
 
     name: str
     kind: str
     body: str
+    translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    xyz_body_rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    active: bool = True
+    quadrant: str = "all"
+    radius: float = 1.0
+    length: float = 1.0
+    dimensions: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
 
 MUSCLE_DEFAULTS = {"max_isometric_force": 1000.0, "optimal_fiber_length": 0.1, "tendon_slack_length": 0.2,

@@ -178,8 +178,19 @@ def read_bodies(props: Properties, model_el: ET.Element) -> tuple[dict[str, Osim
         bodies[name] = OsimBody(name, props.number(el, "mass", item), props.numbers(el, "mass_center", item, 3),
                                 props.numbers(el, "inertia", item, 6))
         for w in el.findall("WrapObjectSet/objects/*"):
-            wraps[w.get("name")] = WrapObject(w.get("name"), w.tag, name)
+            wraps[w.get("name")] = read_wrap_object(props, w, name)
     return bodies, wraps
+
+
+def read_wrap_object(props: Properties, el: ET.Element, body: str) -> WrapObject:
+    """A wrap object of ``body`` with its placement and shape (OpenSim's defaults for absent properties)."""
+    item = f"bodyset/{body}/{el.get('name')}"
+    quadrant = props.text(el, "quadrant").lower() or "all"
+    quadrant = {"+x": "x", "+y": "y", "+z": "z", "unassigned": "all"}.get(quadrant, quadrant)
+    return WrapObject(el.get("name"), el.tag, body, props.numbers(el, "translation", item, 3, (0.0, 0.0, 0.0)),
+                      props.numbers(el, "xyz_body_rotation", item, 3, (0.0, 0.0, 0.0)), props.flag(el, "active", True),
+                      quadrant, props.number(el, "radius", item, 1.0), props.number(el, "length", item, 1.0),
+                      props.numbers(el, "dimensions", item, 3, (1.0, 1.0, 1.0)))
 
 
 class Frames:

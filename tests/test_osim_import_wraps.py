@@ -1,0 +1,83 @@
+"""import-osim with wrap objects: arm26's WrapCylinder TRI imported as a surface of the muscle set, the
+written files against OpenSim 4.6 (arm26_paths.csv), and the wrap objects it refuses."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from pipeline.errors import InputError
+from pipeline.io.osim.command import import_files
+from pipeline.io.osim.limb import import_limb
+from pipeline.io.osim.reader import read_osim
+from pipeline.io.tables import read_table
+from pipeline.multibody.natural_coordinates import load_model
+from pipeline.musculoskeletal.muscle_set import load_muscle_set
+from pipeline.musculoskeletal.paths import MusclePaths
+from tests.conftest import OPENSIM_EXPECTED, ROBOTS
+
+ARM = ROBOTS / "arm26" / "arm26.osim"
+BODIES = ["base", "r_humerus", "r_ulna_radius_hand"]
+CYLINDER_MUSCLES = ["TRIlat", "TRImed", "BICshort", "BRA"]
+"""arm26's muscles that wrap over cylinders only (TRIlong and BIClong also over ellipsoids)."""
+
+
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("arm26_wrapped") / "arm26"
+    import_files(ARM, BODIES, CYLINDER_MUSCLES, out)
+    return out
+
+
+def test_wrap_cylinder_becomes_a_surface_of_the_muscle_set(imported):
+    muscles = load_muscle_set(imported / "muscles.toml")
+    (tri,) = muscles.surfaces
+    assert (tri.name, tri.kind, tri.link, tri.quadrant) == ("TRI", "cylinder", "r_humerus", "all")
+    assert tri.xyz == (0.0028, -0.2919, -0.0069) and (tri.radius, tri.length) == (0.016, 0.05)
+    assert tri.rotation == (-0.14015, -0.0062831900000000001, 0.15498500000000001)
+    assert [w.surface for w in muscles["BRA"].wraps] == ["TRI"] and muscles["BRA"].wraps[0].range is None
+    assert muscles["BICshort"].wraps == ()
+
+
+def test_imported_wrapped_paths_match_opensim(imported):
+    """Lengths within 0.1 mm and elbow moment arms within 0.5 mm of OpenSim 4.6 over 0–130°."""
+    model = load_model(imported / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml"))
+    ref = read_table(OPENSIM_EXPECTED / "arm26_paths.csv")
+    q = np.stack([model.q_from_joint_angles({"r_shoulder_elev": s, "r_elbow_flex": e})
+                  for s, e in zip(ref["r_shoulder_elev_rad"], ref["r_elbow_flex_rad"])])
+    kin = paths.kinematics(q)
+    arms = paths.moment_arms(q, "r_elbow_flex", kin)
+    for m, name in enumerate(paths.names):
+        assert np.max(np.abs(kin.length[:, m] - ref[f"{name}_length"])) < 1e-4, name
+        assert np.max(np.abs(arms[:, m] - ref[f"{name}_moment_arm_r_elbow_flex"])) < 5e-4, name
+
+
+def test_path_wrap_range_is_renumbered_on_the_imported_points(tmp_path):
+    """BIClong's range [2, 3] becomes [2, 3] of the imported path; a range on BRA's two points stays whole."""
+    tree = ET.parse(ARM)
+    for w in tree.getroot().iter("PathWrap"):
+        if w.findtext("wrap_object") == "TRI":
+            w.find("range").text = "1 2"
+    tree.write(tmp_path / "arm26.osim")
+    limb = import_limb(read_osim(tmp_path / "arm26.osim"), BODIES, ["TRIlat", "BRA"])
+    assert limb.muscle_set["TRIlat"].wraps[0].range == (1, 2)
+    assert limb.muscle_set["BRA"].wraps[0].range is None
+
+
+def test_inactive_wrap_object_is_left_out_with_a_note(tmp_path):
+    tree = ET.parse(ARM)
+    for el in tree.getroot().iter("WrapCylinder"):
+        if el.get("name") == "TRI":
+            el.find("active").text = "false"
+    tree.write(tmp_path / "arm26.osim")
+    limb = import_limb(read_osim(tmp_path / "arm26.osim"), BODIES, ["BRA"])
+    assert limb.muscle_set["BRA"].wraps == () and limb.muscle_set.surfaces == ()
+    assert "BRA: wrap over TRI left out (inactive in the model)" in limb.notes
+
+
+def test_wrap_ellipsoid_is_refused_naming_it():
+    with pytest.raises(InputError, match=r"forceset/BIClong/BIClonghh: WrapEllipsoid is not supported.*--drop-wrap"):
+        import_limb(read_osim(ARM), BODIES, ["BIClong"])
