@@ -1,5 +1,6 @@
-"""import-osim with wrap objects: arm26's WrapCylinder TRI imported as a surface of the muscle set, the
-written files against OpenSim 4.6 (arm26_paths.csv), and the wrap objects it refuses."""
+"""import-osim with wrap objects: arm26's cylinders and ellipsoids imported as surfaces of the muscle set,
+the written files against OpenSim 4.6 (arm26_paths.csv, and OpenSim itself over the shoulder's range), and
+the wrap objects it refuses."""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from pipeline.errors import InputError
 from pipeline.io.osim.command import import_files
 from pipeline.io.osim.limb import import_limb
 from pipeline.io.osim.reader import read_osim
@@ -20,20 +20,24 @@ from tests.conftest import OPENSIM_EXPECTED, ROBOTS
 
 ARM = ROBOTS / "arm26" / "arm26.osim"
 BODIES = ["base", "r_humerus", "r_ulna_radius_hand"]
-CYLINDER_MUSCLES = ["TRIlat", "TRImed", "BICshort", "BRA"]
-"""arm26's muscles that wrap over cylinders only (TRIlong and BIClong also over ellipsoids)."""
+MUSCLES = ["TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA"]
 
 
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory):
     out = tmp_path_factory.mktemp("arm26_wrapped") / "arm26"
-    import_files(ARM, BODIES, CYLINDER_MUSCLES, out)
+    import_files(ARM, BODIES, MUSCLES, out)
     return out
 
 
-def test_wrap_cylinder_becomes_a_surface_of_the_muscle_set(imported):
+def test_wrap_objects_become_surfaces_of_the_muscle_set(imported):
     muscles = load_muscle_set(imported / "muscles.toml")
-    (tri,) = muscles.surfaces
+    assert [(s.name, s.kind) for s in muscles.surfaces] == [("TRI", "cylinder"), ("TRIlonghh", "ellipsoid"),
+                                                            ("TRIlongglen", "cylinder"), ("BIClonghh", "ellipsoid")]
+    tri, hh = muscles.surfaces[:2]
+    assert (hh.dimensions, hh.quadrant, hh.link) == ((0.035, 0.02, 0.02), "z", "r_humerus")
+    assert [w.surface for w in muscles["TRIlong"].wraps] == ["TRI", "TRIlonghh", "TRIlongglen"]
+    assert muscles["BIClong"].wraps[0].range == (2, 3)
     assert (tri.name, tri.kind, tri.link, tri.quadrant) == ("TRI", "cylinder", "r_humerus", "all")
     assert tri.xyz == (0.0028, -0.2919, -0.0069) and (tri.radius, tri.length) == (0.016, 0.05)
     assert tri.rotation == (-0.14015, -0.0062831900000000001, 0.15498500000000001)
@@ -78,6 +82,26 @@ def test_inactive_wrap_object_is_left_out_with_a_note(tmp_path):
     assert "BRA: wrap over TRI left out (inactive in the model)" in limb.notes
 
 
-def test_wrap_ellipsoid_is_refused_naming_it():
-    with pytest.raises(InputError, match=r"forceset/BIClong/BIClonghh: WrapEllipsoid is not supported.*--drop-wrap"):
-        import_limb(read_osim(ARM), BODIES, ["BIClong"])
+def test_shoulder_ellipsoid_matches_opensim_over_the_shoulder_range(imported):
+    """BIClong over its humeral-head ellipsoid (quadrant −y), shoulder −85…180°, elbow 0–130°, against OpenSim
+    4.6 run here: length within 0.1 mm, shoulder and elbow moment arms within 0.5 mm."""
+    osim = pytest.importorskip("opensim")
+    om = osim.Model(str(ARM))
+    state = om.initSystem()
+    coordinates = [om.getCoordinateSet().get(c) for c in ("r_shoulder_elev", "r_elbow_flex")]
+    grid = np.radians([(s, e) for s in range(-85, 181, 5) for e in (0, 65, 130)])
+    path = om.getMuscles().get("BIClong").getGeometryPath()
+    expected = []
+    for values in grid:
+        for c, v in zip(coordinates, values):
+            c.setValue(state, v)
+        om.realizePosition(state)
+        expected.append([path.getLength(state)] + [path.computeMomentArm(state, c) for c in coordinates])
+    expected = np.array(expected)
+    model = load_model(imported / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset(["BIClong"]))
+    q = model.q_from_joint_angles({"r_shoulder_elev": grid[:, 0], "r_elbow_flex": grid[:, 1]})
+    kin = paths.kinematics(q)
+    assert np.max(np.abs(kin.length[:, 0] - expected[:, 0])) < 1e-4
+    for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
+        assert np.max(np.abs(paths.moment_arms(q, joint, kin)[:, 0] - expected[:, 1 + k])) < 5e-4, joint

@@ -1,10 +1,17 @@
-"""Shortest paths over a cylinder and a sphere (pipeline.musculoskeletal.wrapping) against closed forms."""
+"""Shortest paths over a cylinder, a sphere and an ellipsoid (pipeline.musculoskeletal.wrapping) against closed
+forms."""
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pipeline.musculoskeletal.wrapping import QUADRANTS, wrap_cylinder, wrap_sphere
+from pipeline.musculoskeletal.wrapping import (
+    QUADRANTS,
+    nearest_on_ellipsoid,
+    wrap_cylinder,
+    wrap_ellipsoid,
+    wrap_sphere,
+)
 
 RNG = np.random.default_rng(14)
 
@@ -84,18 +91,20 @@ def test_length_gradient_matches_central_differences(surface):
         assert np.max(np.abs(dS - w.d_last[:, k])) < 1e-7
 
 
-def sweep(surface, n=20001):
+def sweep(surface, n=None):
     """S moved along a line so that the straight segment from P first misses the surface, then cuts it
     deeply, then misses it on the other side: lengths and ∂L/∂S along the sweep, and the step |ΔS|."""
+    n = n or (2001 if surface == "ellipsoid" else 20001)
     P = np.array([0.08, 0.0, -0.02])
     s = np.linspace(-0.08, 0.08, n)
     S = np.stack([np.full(n, -0.08), s, np.full(n, 0.03)], axis=1)
-    w = wrap_cylinder(np.tile(P, (n, 1)), S, 0.02, 1.0) if surface == "cylinder" else \
-        wrap_sphere(np.tile(P, (n, 1)), S, 0.02)
+    P = np.tile(P, (n, 1))
+    w = {"cylinder": lambda: wrap_cylinder(P, S, 0.02, 1.0), "sphere": lambda: wrap_sphere(P, S, 0.02),
+         "ellipsoid": lambda: wrap_ellipsoid(P, S, [0.025, 0.02, 0.03])}[surface]()
     return w, s[1] - s[0]
 
 
-@pytest.mark.parametrize("surface", ["cylinder", "sphere"])
+@pytest.mark.parametrize("surface", ["cylinder", "sphere", "ellipsoid"])
 def test_length_is_continuous_where_the_path_starts_touching(surface):
     """|∂L/∂S| = 1, so no step of the sweep may change L by more than the step: the largest jump of
     length over the sweep is below it (a jump at the contact would be of the order of the wrap)."""
@@ -105,7 +114,7 @@ def test_length_is_continuous_where_the_path_starts_touching(surface):
     assert jumps.max() <= step * (1 + 1e-9)
 
 
-@pytest.mark.parametrize("surface", ["cylinder", "sphere"])
+@pytest.mark.parametrize("surface", ["cylinder", "sphere", "ellipsoid"])
 def test_length_gradient_is_continuous_where_the_path_starts_touching(surface):
     """The direction of the last straight part turns smoothly through the contact: its largest change
     per step stays of the order of the curvature of the straight path's direction (a kink would jump)."""
@@ -158,3 +167,47 @@ def test_cylinder_quadrant_wraps_a_path_on_the_forbidden_side():
     S = np.array([[-0.05, -0.04, 0.0]])
     w = wrap_cylinder(P, S, 0.02, 1.0, QUADRANTS["x"])
     assert w.active[0] and w.t1[0, 0] > 0 and w.t2[0, 0] > 0
+
+
+def test_ellipsoid_of_equal_semi_axes_gives_the_great_circle():
+    """OpenSim's plane through P, S and c₁ is the great circle's when the ellipsoid is a sphere, and the
+    arc here is integrated, not summed from 1 mm chords: the sphere's answer to 1e-9."""
+    P, S, T1, T2, length = great_circle_cases(400)
+    w = wrap_ellipsoid(P, S, [0.03, 0.03, 0.03])
+    assert w.active.all()
+    assert np.max(np.abs(w.length - length)) < 1e-9
+    assert np.max(np.abs(w.t1 - T1)) < 1e-9 and np.max(np.abs(w.t2 - T2)) < 1e-9
+
+
+def test_ellipsoid_path_is_tangent_and_on_the_surface():
+    """Tangent points on the ellipsoid, the straight parts tangent to it there (normal ⟂ P − T₁), and the
+    wrapped path not shorter than the straight one."""
+    a = np.array([0.035, 0.02, 0.025])
+    P = RNG.normal(size=(500, 3)) * 0.06
+    S = -P + RNG.normal(size=(500, 3)) * 0.02
+    w = wrap_ellipsoid(P, S, a)
+    assert w.active.sum() > 300
+    for t, end in ((w.t1, P), (w.t2, S)):
+        on = w.active
+        assert np.max(np.abs(((t[on] / a) ** 2).sum(axis=1) - 1)) < 1e-12
+        normal = t[on] / a**2
+        cos = np.abs((normal * (end[on] - t[on])).sum(axis=1)) / np.linalg.norm(normal, axis=1) / \
+            np.linalg.norm(end[on] - t[on], axis=1)
+        assert cos.max() < 1e-9
+    assert np.all(w.length >= np.linalg.norm(S - P, axis=1) - 1e-15)
+
+
+def test_ellipsoid_is_inactive_unless_the_segment_cuts_it():
+    a = np.array([0.035, 0.02, 0.025])
+    misses = wrap_ellipsoid(np.array([[0.05, 0.03, 0.0]]), np.array([[-0.05, 0.03, 0.0]]), a)
+    short = wrap_ellipsoid(np.array([[0.05, 0.0, 0.0]]), np.array([[0.036, 0.0, 0.001]]), a)
+    assert not misses.active[0] and not short.active[0]
+
+
+def test_nearest_point_on_an_ellipsoid_is_where_the_normal_points_back():
+    a = np.array([0.035, 0.02, 0.025])
+    u = RNG.normal(size=(300, 3)) * 0.03
+    x = nearest_on_ellipsoid(u, a)
+    assert np.max(np.abs(((x / a) ** 2).sum(axis=1) - 1)) < 1e-12
+    normal = x / a**2
+    assert np.max(np.linalg.norm(np.cross(normal, u - x), axis=1) / np.linalg.norm(normal, axis=1)) < 1e-12

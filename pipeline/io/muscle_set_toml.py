@@ -7,7 +7,8 @@ and 1; ``fatigue`` for one fiber type of share 1, else ``fiber_types``; in a ``t
 ``thelen2003`` table, every parameter) and one ``[[muscle.path]]`` table per point (``link``,
 ``xyz``; ``active`` or ``moving``, with its slopes ``dx``, ``dy``, ``dz`` when it has them); a muscle's
 ``wraps`` (``surface``, ``range`` when it has one) and one ``[[surface]]`` table per wrapping surface
-(``name``, ``kind``, ``link``, ``xyz``, ``rotation``, ``radius``, a cylinder's ``length``, ``quadrant``). TOML written
+(``name``, ``kind``, ``link``, ``xyz``, ``rotation``, ``radius`` or an ellipsoid's ``dimensions``, a
+cylinder's ``length``, ``quadrant``). TOML written
 this way has no comments: what a comment
 would say about the file's origin goes into its ``[source]`` table, which the loader does not
 read. Reading the file back gives the same muscle set, numbers to the bit, except magnitudes below
@@ -79,8 +80,11 @@ def _muscle_table(m: MuscleDefinition) -> dict:
 
 
 def _surface_table(s: WrapSurface) -> dict:
-    table = {"name": s.name, "kind": s.kind, "link": s.link, "xyz": _numbers(s.xyz), "rotation": _numbers(s.rotation),
-             "radius": number(s.radius)}
+    table = {"name": s.name, "kind": s.kind, "link": s.link, "xyz": _numbers(s.xyz), "rotation": _numbers(s.rotation)}
+    if s.kind == "ellipsoid":
+        table["dimensions"] = _numbers(s.dimensions)
+    else:
+        table["radius"] = number(s.radius)
     if s.kind == "cylinder":
         table["length"] = number(s.length)
     return table | {"quadrant": s.quadrant}

@@ -54,12 +54,12 @@ default::
     path = [ … ]
 
 A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`; OpenSim's
-WrapCylinder and WrapSphere), declared once in the set and named by the muscles that wrap over them, in
+WrapCylinder, WrapSphere and WrapEllipsoid), declared once in the set and named by the muscles that wrap over them, in
 the order they apply::
 
     [[surface]]
     name = "TRI"
-    kind = "cylinder"             # or "sphere"
+    kind = "cylinder"             # or "sphere", "ellipsoid" (then dimensions = [a, b, c], no radius)
     link = "arm"
     xyz = [0.0028, -0.2919, -0.0069]      # the surface's centre in the link frame [m]
     rotation = [-0.14, -0.0063, 0.155]    # body-fixed X-Y-Z angles of its axes in the link [rad]
@@ -133,7 +133,7 @@ class PathPoint:
         return self.table()(np.clip(float(joint_values[joint]), q[0], q[-1]))
 
 
-SURFACE_KINDS = ("cylinder", "sphere")
+SURFACE_KINDS = ("cylinder", "sphere", "ellipsoid")
 """The wrapping surfaces a muscle set may declare."""
 
 QUADRANTS = ("all", "x", "-x", "y", "-y", "z", "-z")
@@ -143,8 +143,9 @@ QUADRANTS = ("all", "x", "-x", "y", "-y", "z", "-z")
 @dataclass(frozen=True)
 class WrapSurface:
     """A wrapping surface fixed in ``link``: its centre ``xyz`` [m] and axes (body-fixed X-Y-Z angles
-    ``rotation`` [rad]) in the link frame; ``radius`` [m]; a cylinder's ``length`` along its z axis [m];
-    ``quadrant``, one of :data:`QUADRANTS`."""
+    ``rotation`` [rad]) in the link frame; a cylinder's or sphere's ``radius`` [m] (NaN for an ellipsoid);
+    a cylinder's ``length`` along its z axis [m]; ``quadrant``, one of :data:`QUADRANTS`; an ellipsoid's
+    semi-axes ``dimensions`` along its x, y, z [m]."""
 
     name: str
     kind: str
@@ -154,6 +155,7 @@ class WrapSurface:
     radius: float
     length: float = math.inf
     quadrant: str = "all"
+    dimensions: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -236,7 +238,7 @@ _NUMBER_FIELDS = ("F0", "L0", "tendon_length", "pennation", "Ldot0", "a_min", "a
 _FATIGUE_FIELDS = ("F", "R", "LD", "LR")
 _MUSCLE_FIELDS = ("name", "path", "fatigue", "fiber_types", "thelen2003", "wraps") + _NUMBER_FIELDS
 _SET_FIELDS = ("model", "defaults", "muscle", "surface", "source")
-_SURFACE_FIELDS = ("name", "kind", "link", "xyz", "rotation", "radius", "length", "quadrant")
+_SURFACE_FIELDS = ("name", "kind", "link", "xyz", "rotation", "radius", "length", "quadrant", "dimensions")
 _WRAP_FIELDS = ("surface", "range")
 _POINT_FIELDS = ("link", "xyz", "active", "moving")
 _MOVING_FIELDS = ("joint", "q", "x", "y", "z", "dx", "dy", "dz")
@@ -340,7 +342,8 @@ def _surfaces(file, entries) -> tuple[WrapSurface, ...]:
         _known_fields(file, item, e, _SURFACE_FIELDS)
         if name in {s.name for s in out}:
             raise InputError("defined twice", file=file, item=item, fix="give each surface its own name")
-        missing = [f for f in ("kind", "link", "xyz", "rotation", "radius") if f not in e]
+        shape = "dimensions" if e.get("kind") == "ellipsoid" else "radius"
+        missing = [f for f in ("kind", "link", "xyz", "rotation", shape) if f not in e]
         if missing:
             raise InputError(f"missing {', '.join(missing)}", file=file, item=item)
         if e["kind"] not in SURFACE_KINDS:
@@ -350,14 +353,18 @@ def _surfaces(file, entries) -> tuple[WrapSurface, ...]:
             raise InputError(f"unknown quadrant {e['quadrant']!r}", file=file, item=item,
                              fix="use " + ", ".join(f'"{c}"' for c in QUADRANTS))
         if ("length" in e) != (e["kind"] == "cylinder"):
-            raise InputError("a cylinder needs a length [m], a sphere has none", file=file, item=item)
-        radius = _number(file, item, "radius", e["radius"])
+            raise InputError("a cylinder needs a length [m], a sphere or ellipsoid has none", file=file, item=item)
+        if ("radius" in e) == (e["kind"] == "ellipsoid") or ("dimensions" in e) != (e["kind"] == "ellipsoid"):
+            raise InputError("an ellipsoid has dimensions (three semi-axes [m]), a cylinder or sphere a radius [m]",
+                             file=file, item=item)
+        radius = _number(file, item, "radius", e["radius"]) if "radius" in e else math.nan
         length = _number(file, item, "length", e["length"]) if "length" in e else math.inf
-        if not radius > 0 or not length > 0:
-            raise InputError("radius and length must be positive [m]", file=file, item=item)
+        dimensions = _triple(file, item, "dimensions", e["dimensions"]) if "dimensions" in e else None
+        if not all(v > 0 for v in (length, *(dimensions or (radius,)))):
+            raise InputError("radius, length and dimensions must be positive [m]", file=file, item=item)
         out.append(WrapSurface(name, e["kind"], str(e["link"]), _triple(file, item, "xyz", e["xyz"]),
                                _triple(file, item, "rotation", e["rotation"]), radius, length,
-                               e.get("quadrant", "all")))
+                               e.get("quadrant", "all"), dimensions))
     return tuple(out)
 
 

@@ -20,13 +20,13 @@ present points:
 
 A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`), in the order
 its ``wraps`` list them, each over the first segment of its range (between its path points, the tangent
-points of the wraps before it included) that it touches at that frame (OpenSim's *mandatory* wrap; OpenSim
-also iterates several wraps on one path up to 8 times until the length settles to 0.5 mm, which is not done
-here). The tangent points T₁, T₂ join the path as points fixed in the surface's link at their current place:
-the part on the surface adds its length to L but nothing to ``∂L/∂q``, exact since L is a minimum over the
-tangent points (envelope theorem, :mod:`~pipeline.musculoskeletal.wrapping`); so the generalised force
-``−(∂L/∂q)ᵀ F`` of Eq. 3.28–3.34 holds with T₁, T₂ among the moving points, and the surface's link takes
-the reaction ``F (u_in − u_out)`` at each of them.
+points of the wraps before it included) that it touches at that frame (OpenSim's *mandatory* wrap); several
+wraps on one path are then settled together (:meth:`MusclePaths._settle`). The tangent points T₁, T₂ join
+the path as points fixed in the surface's link at their current place: the part on the surface adds its
+length to L but nothing to ``∂L/∂q``, exact since L is a minimum over the tangent points (envelope
+theorem, :mod:`~pipeline.musculoskeletal.wrapping`); so the generalised force ``−(∂L/∂q)ᵀ F`` of
+Eq. 3.28–3.34 holds with T₁, T₂ among the moving points, and the surface's link takes the reaction
+``F (u_in − u_out)`` at each of them.
 
 Everything is vectorised over frames: the kinematics of a whole motion is
 known before the per-frame optimisation starts. The muscles whose points are all
@@ -49,7 +49,7 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.natural_coordinates import GROUND_BODY, Model
 from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint, WrapSurface
-from pipeline.musculoskeletal.wrapping import QUADRANTS, wrap_cylinder, wrap_sphere
+from pipeline.musculoskeletal.wrapping import QUADRANTS, wrap_cylinder, wrap_ellipsoid, wrap_sphere
 
 
 @dataclass(frozen=True)
@@ -118,12 +118,22 @@ class _BoundSurface:
         return centre, axes
 
     def wrap(self, P, S):
-        """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder` or ``wrap_sphere`` of local P, S (f, 3)."""
+        """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere`` or ``wrap_ellipsoid`` of
+        local P, S (f, 3)."""
         s = self.surface
         if s.kind == "cylinder":
             return wrap_cylinder(P, S, s.radius, s.length, QUADRANTS[s.quadrant])
+        if s.kind == "ellipsoid":
+            return wrap_ellipsoid(P, S, s.dimensions, QUADRANTS[s.quadrant])
         return wrap_sphere(P, S, s.radius, QUADRANTS[s.quadrant])
 
+
+
+SETTLED = 1e-12
+"""[m] The tangent points of several wraps on one path are settled when none moves by more than this."""
+
+SETTLE_PASSES = 50
+"""The most passes over the wraps of one path (:meth:`MusclePaths._settle`)."""
 
 
 class _Node:
@@ -376,6 +386,7 @@ class MusclePaths:
                 raise self._coincident_points(m)
             nodes = [_Node(pos[frames, k], jac[k] if jac[k].ndim == 2 else jac[k][frames]) for k in idx]
             node_of = dict(zip(idx, nodes))                           # path point → node
+            pairs = []                                                 # (surface, centre, axes, T₁, T₂)
             for bound, point_range in self._wraps[m]:
                 first, last = (0, len(pattern) - 1) if point_range is None else (point_range[0] - 1,
                                                                                   point_range[1] - 1)
@@ -402,6 +413,9 @@ class MusclePaths:
                                   fallback=fallback) for t in (seg.t1, seg.t2)]
                     ends[0].surface_after = np.where(use[c], seg.surface_length[rows], 0.0)
                     nodes[i + 1:i + 1] = ends
+                    pairs.append((bound, centre, axes, *ends))
+            if len(pairs) > 1:
+                self._settle(nodes, pairs)
             r = np.stack([n.position for n in nodes], axis=1)           # (f, nodes, 3)
             straight = np.array([n.surface_after is None for n in nodes[:-1]])
             seg = np.diff(r, axis=1)
@@ -423,6 +437,29 @@ class MusclePaths:
                 for j, f in enumerate(frames):
                     points[f] = r[j]
         return [m], length[:, None], gradient[:, None], [points]
+
+    @staticmethod
+    def _settle(nodes: list[_Node], pairs: list) -> None:
+        """Several wraps on one path: each wrap's tangent points recomputed, in the wraps' order, from the
+        path's nodes before and after them as they now are, until none moves by more than
+        :data:`SETTLED` (at most :data:`SETTLE_PASSES` passes). OpenSim likewise repeats its wraps (up to
+        8 passes, until the length changes by less than 0.5 mm); here the segment each wrap applies to
+        stays the one of the first pass, and a frame where a wrap no longer touches keeps its last points.
+        At the fixed point the length is stationary in every tangent point, so the gradient stays exact."""
+        for _ in range(SETTLE_PASSES):
+            moved = 0.0
+            for bound, centre, axes, n1, n2 in pairs:
+                i = nodes.index(n1)
+                P, S = nodes[i - 1].position, nodes[i + 2].position
+                seg = bound.wrap(np.einsum("fij,fi->fj", axes, P - centre), np.einsum("fij,fi->fj", axes, S - centre))
+                update = (n1.use & seg.active)[:, None]
+                for n, t in ((n1, seg.t1), (n2, seg.t2)):
+                    position = np.where(update, centre + np.einsum("fij,fj->fi", axes, t), n.position)
+                    moved = max(moved, float(np.abs(position - n.position).max()))
+                    n.position, n.local = position, np.where(update, t, n.local)
+                n1.surface_after = np.where(update[:, 0], seg.surface_length, n1.surface_after)
+            if moved <= SETTLED:
+                return
 
     def moment_arms(self, q: np.ndarray, joint: str, kin: PathKinematics | None = None) -> np.ndarray:
         """Moment arms −∂L/∂θ about ``joint`` [m], (n_frames, n_muscles)."""

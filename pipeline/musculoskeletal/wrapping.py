@@ -1,4 +1,5 @@
-"""Shortest paths over wrapping surfaces: cylinder (helix geodesic) and sphere (great circle).
+"""Shortest paths over wrapping surfaces: cylinder (helix geodesic), sphere (great circle), ellipsoid
+(shortest path in a plane, OpenSim's choice of plane).
 
 A muscle segment from a point P to a point S that meets a convex surface is replaced by the shortest
 path P → T₁ → (geodesic on the surface) → T₂ → S, the straight parts tangent to the surface at the
@@ -35,12 +36,34 @@ circle: with γ the angle between P and S seen from the centre, ``θ = γ − α
 Active when the short-way θ > 0 (the straight segment passes closer than R to the centre, the nearest
 point between P and S), or when a quadrant forbids the straight segment's nearest point.
 
+Ellipsoid of semi-axes ``a`` (OpenSim's WrapEllipsoid). OpenSim does not compute the geodesic: the path
+lies in a plane through P, S and a point c₁ of the surface, and in that plane it is the shortest path
+round the ellipse the plane cuts: tangent lines and the elliptic arc between them, on c₁'s side (of the two
+pairs of tangent points, the one nearer c₁, as OpenSim's tangent points are found starting from c₁). Here
+the plane is chosen as OpenSim 4.6 chooses it (``hybrid`` method): with d the unit vector of P → S and k
+its component of largest magnitude μ = |d_k|, c₁ is
+
+- (μ ≥ 0.9) the point of the ellipse in the plane x_k = 0 nearest the point of the line where x_k = 0
+  (faded toward the fan as that point nears the ends of the chord inside the ellipsoid, 30 % of it);
+- (μ ≤ 0.7073) the point of the surface nearest ``m + v̄``, m the chord's mid-point and v̄ the mean unit
+  vector from 298 evenly spaced points of the chord to their nearest surface points (the "fan");
+- in between, the surface point nearest the blend of the two by (μ − 0.7073)/(0.9 − 0.7073);
+
+and with a quadrant, c₁'s coordinate on that axis changes sign when it lies on the other side (OpenSim
+also moves it part-way back toward the plane of symmetry, "fan weight"; not done here). Unlike OpenSim,
+which finds the tangent points iteratively and sums a polyline of 1 mm pieces over the arc, the tangent
+points here are closed-form (the polar line of P) and the arc length is integrated (Gauss–Legendre, 64
+nodes), so an ellipsoid with three equal semi-axes gives the sphere's great circle. The wrap is active when
+the straight segment cuts the ellipsoid (both intersections between P and S), as in OpenSim.
+
 Derivatives. L is a minimum over the tangent points on the surface, so (envelope theorem) its gradient
 with respect to P and S is the unit vector along the straight part: ``∂L/∂P = (P − T₁)/|P − T₁|``,
 ``∂L/∂S = (S − T₂)/|S − T₂|``; for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
 points are moving points held fixed in the surface's link at their current place (their sliding on the
 surface changes L only at second order). Where the wrap is inactive, T₁ = S and T₂ = P are not used:
-the result holds the straight segment (``length = |S − P|``).
+the result holds the straight segment (``length = |S − P|``). On an ellipsoid L is a minimum only within
+the plane, which moves with P and S: the same gradient then neglects the plane's turning (measured in
+``tests/test_wrapping.py``).
 """
 
 from __future__ import annotations
@@ -49,7 +72,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KINDS = ("cylinder", "sphere")
+KINDS = ("cylinder", "sphere", "ellipsoid")
 """The surfaces :func:`wrap_path` computes."""
 
 QUADRANTS = {"all": None, "x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0),
@@ -79,7 +102,9 @@ class WrappedSegment:
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    """v / |v| along the last axis (0 where v = 0)."""
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(norm > 0, norm, 1.0)
 
 
 def _segment(P, S, active, t1, t2, surface_length) -> WrappedSegment:
@@ -92,7 +117,7 @@ def _segment(P, S, active, t1, t2, surface_length) -> WrappedSegment:
     n_first = np.linalg.norm(first, axis=1)
     straight = np.linalg.norm(S - P, axis=1)
     length = np.where(active, n_first + surface_length + np.linalg.norm(last, axis=1), straight)
-    d_first = first / n_first[:, None]
+    d_first = _unit(first)
     d_last = np.where(active[:, None], _unit(last), -d_first)
     return WrappedSegment(active, length, surface_length, np.where(active[:, None], t1, P),
                           np.where(active[:, None], t2, S), d_first, d_last)
@@ -187,3 +212,153 @@ def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
     t, near = _nearest_on_line(P, S, np.ones(3))
     active = outside & planar & _activity(P, S, near, t, R, np.ones(3), quadrant) & (theta > 0.0)
     return _segment(P, S, active, t1, t2, R * theta)
+
+
+FAN_SAMPLES = 300
+"""The chord of an ellipsoid wrap is sampled at i/300, i = 1 … 298, for the fan (OpenSim's)."""
+
+FAN_BLEND = (0.7073, 0.9)
+"""|d_k| below which c₁ comes from the fan alone, above which from the axis plane alone (OpenSim's)."""
+
+AXIS_PLANE_FADE = 0.3
+"""The share of the chord at either end over which the axis-plane c₁ fades into the fan (OpenSim's)."""
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
+
+
+def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """The points (…, d) of the ellipsoid (or ellipse, d = 2) Σ (x_i/a_i)² = 1 nearest the points u (…, d).
+
+    x_i = a_i² u_i/(t + a_i²) with t the root of Σ a_i² u_i²/(t + a_i²)² = 1 in (−min a_i², ∞), where the
+    left side decreases and is convex: Newton's method from t₀ = −a_min² + a_min |u_min| (left of the root)
+    rises to it monotonically. A point inside on the plane u_min = 0 with no root there (t = −a_min²) has
+    two nearest points, x_min = ±a_min √(1 − Σ_{j≠min} (x_j/a_j)²): the + one is returned."""
+    a2 = a * a
+    k = int(np.argmin(a))
+    t = -a2[k] + a[k] * np.maximum(np.abs(u[..., k]), 1e-12 * a[k])
+    for _ in range(60):
+        q = a2 / (t[..., None] + a2)
+        f = ((q * u / a) ** 2).sum(axis=-1) - 1.0
+        df = -2.0 * ((q * u / a) ** 2 / (t[..., None] + a2)).sum(axis=-1)
+        step = f / np.where(df < 0, df, -1.0)
+        t = t - step
+        if np.all(np.abs(step) <= 1e-15 * (np.abs(t) + a2[k])):
+            break
+    x = a2 * u / (t[..., None] + a2)
+    off = np.abs(((x / a) ** 2).sum(axis=-1) - 1.0) > 1e-9
+    if off.any():                                              # the degenerate case: t = −a_min²
+        others = [j for j in range(len(a)) if j != k]
+        rows = np.zeros((int(off.sum()), len(a)))
+        gap = a2[others] - a2[k]                               # 0 along another shortest axis: any point
+        rows[:, others] = np.divide(a2[others] * u[off][:, others], gap, out=np.zeros((len(rows), len(others))),
+                                    where=gap > 0)
+        rows[:, k] = a[k] * np.sqrt(np.maximum(0.0, 1.0 - ((rows[:, others] / a[others]) ** 2).sum(axis=-1)))
+        x[off] = rows
+    return x
+
+
+def _plane_point(P, S, a, quadrant):
+    """c₁ (n, 3): the surface point that fixes the plane of an ellipsoid wrap (module docstring), from the
+    chord's ends r₁, r₂ and P → S."""
+    d = S - P
+    A = ((d / a) ** 2).sum(axis=1)
+    B = 2 * ((d / a) * (P / a)).sum(axis=1)
+    C = ((P / a) ** 2).sum(axis=1) - 1.0
+    root = np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))
+    r1 = P + ((-B - root) / (2 * A))[:, None] * d
+    r2 = P + ((-B + root) / (2 * A))[:, None] * d
+    chord = r2 - r1
+    mu = np.abs(d) / np.linalg.norm(d, axis=1, keepdims=True)
+    k = np.argmax(mu, axis=1)
+    rows = np.arange(len(P))
+    t = -r1[rows, k] / np.where(chord[rows, k] == 0, 1e-300, chord[rows, k])
+    sv = r1 + t[:, None] * chord
+    fade = np.clip(np.minimum(t, 1 - t) / AXIS_PLANE_FADE, 0.0, 1.0)
+    mu_k = mu[rows, k]
+    mu_k = np.where(mu_k > FAN_BLEND[0], FAN_BLEND[0] + fade * (mu_k - FAN_BLEND[0]), mu_k)
+    axis_plane = np.empty_like(P)
+    for axis in range(3):
+        rest = [i for i in range(3) if i != axis]
+        on = k == axis
+        axis_plane[on, axis] = sv[on, axis]
+        axis_plane[np.ix_(on, rest)] = nearest_on_ellipsoid(sv[np.ix_(on, rest)], a[rest])
+    samples = np.arange(1, FAN_SAMPLES - 1) / FAN_SAMPLES
+    points = r1[:, None] + samples[None, :, None] * chord[:, None]
+    blades = _unit(nearest_on_ellipsoid(points, a) - points).sum(axis=1)
+    fan = nearest_on_ellipsoid(0.5 * (r1 + r2) + _unit(blades), a)
+    w = np.clip((mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 0.0, 1.0)[:, None]
+    c1 = np.where(w >= 1.0, axis_plane, nearest_on_ellipsoid(w * axis_plane + (1 - w) * fan, a))
+    c1 = np.where(w <= 0.0, fan, c1)
+    if quadrant is not None:
+        axis, sign = quadrant
+        c1[:, axis] = np.where(np.sign(c1[:, axis]) != sign, -c1[:, axis], c1[:, axis])
+    return c1
+
+
+def _arc_length(A1, A2, start, span):
+    """Length of the ellipse (A1 cos τ, A2 sin τ) from τ = start over ``span`` [rad] (either sign)."""
+    tau = start[:, None] + 0.5 * span[:, None] * (1 + _GL_NODES[None])
+    speed = np.hypot(A1[:, None] * np.sin(tau), A2[:, None] * np.cos(tau))
+    return 0.5 * np.abs(span) * (speed * _GL_WEIGHTS).sum(axis=1)
+
+
+def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int, float] | None = None
+                   ) -> WrappedSegment:
+    """The shortest path P → S over the ellipsoid of semi-axes ``dimensions`` [m] at the origin within
+    OpenSim's plane (module docstring); P, S (n, 3) [m] in the ellipsoid's frame."""
+    P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
+    a = np.asarray(dimensions, float)
+    n = len(P)
+    d = S - P
+    A = ((d / a) ** 2).sum(axis=1)
+    A = np.where(A > 0, A, np.inf)                                          # P = S: no wrap
+    B = 2 * ((d / a) * (P / a)).sum(axis=1)
+    C = ((P / a) ** 2).sum(axis=1) - 1.0
+    disc = B * B - 4 * A * C
+    root = np.sqrt(np.maximum(disc, 0.0))
+    l1, l2 = (-B - root) / (2 * A), (-B + root) / (2 * A)
+    outside = (C > 0) & (((S / a) ** 2).sum(axis=1) > 1.0)
+    active = outside & (disc > 0) & (l1 > 0) & (l1 < 1) & (l2 > 0) & (l2 < 1)
+    t1, t2, surface = S.copy(), P.copy(), np.zeros(n)
+    if active.any():
+        f = np.flatnonzero(active)
+        p, s_ = P[f], S[f]
+        c1 = _plane_point(p, s_, a, quadrant)
+        normal = _unit(np.cross(s_ - p, c1 - p))
+        e1 = _unit(c1 - p - ((c1 - p) * normal).sum(axis=1, keepdims=True) * normal)
+        e2 = np.cross(normal, e1)
+        E = np.stack([e1, e2], axis=2)                                       # (m, 3, 2)
+        D = 1.0 / (a * a)
+        M = np.einsum("fia,i,fib->fab", E, D, E)
+        g = np.einsum("fia,i,fi->fa", E, D, c1)
+        centre = -np.linalg.solve(M, g[..., None])[..., 0]
+        k = (g * -centre).sum(axis=1)                                        # gᵀ M⁻¹ g (c₁ on the surface)
+        lam, V = np.linalg.eigh(M)
+        A1, A2 = np.sqrt(k / lam[:, 0]), np.sqrt(k / lam[:, 1])
+        frame = np.einsum("fia,fab->fib", E, V)                             # in-plane axes of the ellipse
+        origin = c1 + np.einsum("fia,fa->fi", E, centre)                     # the ellipse's centre
+
+        def coords(x):
+            """The point x of the plane in the ellipse's unit-circle coordinates (x/A1, y/A2)."""
+            xi = np.einsum("fib,fi->fb", frame, x - origin)
+            return xi[:, 0] / A1, xi[:, 1] / A2
+
+        def point(tau):
+            return origin + frame[:, :, 0] * (A1 * np.cos(tau))[:, None] + frame[:, :, 1] * (A2 * np.sin(tau))[:, None]
+
+        (u1, v1), (u2, v2) = coords(p), coords(s_)
+        options = []
+        for sense in (1.0, -1.0):
+            # the tangent points from P and S: where their polar lines cut the ellipse
+            b1 = np.arctan2(v1, u1) + sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u1, v1)))
+            b2 = np.arctan2(v2, u2) - sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u2, v2)))
+            span = sense * np.mod(sense * (b2 - b1), 2 * np.pi)
+            arc = _arc_length(A1, A2, b1, span)
+            near = np.linalg.norm(point(b1) - c1, axis=1) + np.linalg.norm(point(b2) - c1, axis=1)
+            options.append((b1, b2, arc, near))
+        (b1p, b2p, arcp, nearp), (b1m, b2m, arcm, nearm) = options
+        plus = nearp <= nearm
+        t1[f] = point(np.where(plus, b1p, b1m))
+        t2[f] = point(np.where(plus, b2p, b2m))
+        surface[f] = np.where(plus, arcp, arcm)
+    return _segment(P, S, active, t1, t2, surface)

@@ -35,12 +35,13 @@ into a :class:`~pipeline.musculoskeletal.muscle_set.MuscleSet`. Conventions:
   cubic Hermite interpolation equals OpenSim's functions; a function of higher degree is sampled
   over the coordinate's range finely enough that linear interpolation stays within
   ``SAMPLE_TOLERANCE`` of it;
-- a path's ``PathWrap``s over WrapCylinder and WrapSphere objects become its ``wraps``, in order, over
-  ``[[surface]]`` tables of the same name, link (body), translation, rotation, radius, length and quadrant
-  (:mod:`pipeline.musculoskeletal.wrapping`); a PathWrap's ``range`` (1-based PathPointSet numbers, −1: the
-  first or last point) is renumbered on the imported points; an inactive wrap object (``active`` false) is
-  left out, as OpenSim ignores it. WrapEllipsoid and WrapTorus are refused, naming the object, unless
-  ``drop_wrap``, which imports the straight-line path (OpenSim with wrapping off) for every muscle;
+- a path's ``PathWrap``s over WrapCylinder, WrapSphere and WrapEllipsoid objects become its ``wraps``, in
+  order, over ``[[surface]]`` tables of the same name, link (body), translation, rotation, radius, length
+  (an ellipsoid's dimensions) and quadrant (:mod:`pipeline.musculoskeletal.wrapping`); a PathWrap's
+  ``range`` (1-based PathPointSet numbers, −1: the first or last point) is renumbered on the imported
+  points; an inactive wrap object (``active`` false) is left out, as OpenSim ignores it. WrapTorus is
+  refused, naming the object, unless ``drop_wrap``, which imports the straight-line path (OpenSim with
+  wrapping off) for every muscle;
 - muscles keep OpenSim's parameters (OpenSim's defaults for those the model omits): Thelen2003Muscles
   make a ``thelen2003`` muscle set, with every Thelen2003 property and the static-optimisation bounds
   (min_control, max_control; by default [minimum_activation, 1]) as a_min, a_max; other classes, or
@@ -649,7 +650,7 @@ def import_muscle(model: OsimModel, name: str, bodies: set[str], limb_coordinate
                           MuscleSource(m.kind, tuple(labels), tuple(changes)), tuple(notes), surfaces)
 
 
-SURFACE_KINDS = {"WrapCylinder": "cylinder", "WrapSphere": "sphere"}
+SURFACE_KINDS = {"WrapCylinder": "cylinder", "WrapSphere": "sphere", "WrapEllipsoid": "ellipsoid"}
 """The OpenSim wrap objects imported, and the muscle set's surface kind of each."""
 
 
@@ -661,9 +662,9 @@ def _wraps(model: OsimModel, m, item: str, bodies: set[str], kept: list[int], no
     for w in m.wraps:
         o = model.wrap_objects[w.wrap_object]
         if o.kind not in SURFACE_KINDS:
-            raise _error(model, f"{item}/{w.wrap_object}", f"{o.kind} is not supported (WrapCylinder and WrapSphere "
-                         "are)", fix="pass --drop-wrap to import the straight-line path, as OpenSim computes it "
-                                     "with wrapping off")
+            raise _error(model, f"{item}/{w.wrap_object}", f"{o.kind} is not supported (WrapCylinder, WrapSphere "
+                         "and WrapEllipsoid are)", fix="pass --drop-wrap to import the straight-line path, as OpenSim "
+                                                       "computes it with wrapping off")
         if o.body not in bodies:
             raise _error(model, f"{item}/{w.wrap_object}", f"wrap object is on body '{o.body}', which is not imported",
                          fix="add the body to --bodies, or pass --drop-wrap")
@@ -680,8 +681,11 @@ def _wraps(model: OsimModel, m, item: str, bodies: set[str], kept: list[int], no
             continue
         whole = inside[0] == 0 and inside[-1] == len(kept) - 1
         wraps.append(PathWrap(o.name, None if whole else (inside[0] + 1, inside[-1] + 1)))
+        ellipsoid = o.kind == "WrapEllipsoid"
         surfaces.append(WrapSurface(o.name, SURFACE_KINDS[o.kind], o.body, o.translation, o.xyz_body_rotation,
-                                    o.radius, o.length if o.kind == "WrapCylinder" else math.inf, o.quadrant))
+                                    math.nan if ellipsoid else o.radius,
+                                    o.length if o.kind == "WrapCylinder" else math.inf, o.quadrant,
+                                    o.dimensions if ellipsoid else None))
     return tuple(wraps), tuple(surfaces)
 
 
