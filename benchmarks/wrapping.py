@@ -1,7 +1,8 @@
 """Muscle paths over wrapping surfaces against the same via-point paths, per frame: arm26's six muscles
-with TRI, TRIlat, TRImed and BRA over its TRI cylinder (tests/test_wrapped_paths.py) against the same set
-without wraps, over an elbow-and-shoulder motion of ``--frames`` frames; alternated, median of ``--repeat``.
-Prints `name: value` lines (times per frame in µs; the ratio wrapped / via points).
+with TRI, TRIlat, TRImed and BRA over its TRI cylinder (or a sphere in its place; tests/test_wrapped_paths.py),
+and arm26 imported from its .osim with all its wrap objects (two cylinders, two ellipsoids), each against the
+same set without wraps, over an elbow-and-shoulder motion of ``--frames`` frames; alternated, median of
+``--repeat``. Prints `name: value` lines (times per frame in µs; the ratios wrapped / via points).
 
     python benchmarks/wrapping.py [--frames 2000] [--repeat 7]
 """
@@ -18,6 +19,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))    # this checkout's code, not an installed one
 
+from pipeline.io.osim.limb import import_limb  # noqa: E402
+from pipeline.io.osim.reader import read_osim  # noqa: E402
 from pipeline.multibody.natural_coordinates import load_model  # noqa: E402
 from pipeline.musculoskeletal.paths import MusclePaths  # noqa: E402
 from tests.test_wrapped_paths import BALL, TRI, arm26_set  # noqa: E402
@@ -37,6 +40,10 @@ def main() -> None:
              "cylinder": MusclePaths(model, arm26_set(TRI)),
              "one_muscle_cylinder": MusclePaths(model, arm26_set(TRI).subset(["TRIlat"])),
              "sphere": MusclePaths(model, arm26_set(BALL))}
+    osim = read_osim(ROOT / "robots" / "arm26" / "arm26.osim")
+    bodies, names = ["base", "r_humerus", "r_ulna_radius_hand"], arm26_set(TRI).names
+    cases["osim_via_points"] = MusclePaths(model, import_limb(osim, bodies, names, drop_wrap=True).muscle_set)
+    cases["osim_all_wraps"] = MusclePaths(model, import_limb(osim, bodies, names).muscle_set)
     times = {name: [] for name in cases}
     for _ in range(args.repeat):
         for name, paths in cases.items():
@@ -49,6 +56,7 @@ def main() -> None:
         print(f"{name}.us_per_frame: {value:.3f}")
     print(f"ratio.cylinder_over_via_points: {per_frame['cylinder'] / per_frame['via_points']:.2f}")
     print(f"ratio.sphere_over_via_points: {per_frame['sphere'] / per_frame['via_points']:.2f}")
+    print(f"ratio.osim_all_wraps_over_via_points: {per_frame['osim_all_wraps'] / per_frame['osim_via_points']:.2f}")
     print(f"ratio.one_muscle_cylinder_over_via_points: "
           f"{per_frame['one_muscle_cylinder'] / per_frame['one_muscle_via_points']:.2f}")
 

@@ -129,10 +129,10 @@ class _BoundSurface:
 
 
 
-SETTLED = 1e-12
+SETTLED = 1e-10
 """[m] The tangent points of several wraps on one path are settled when none moves by more than this."""
 
-SETTLE_PASSES = 50
+SETTLE_PASSES = 30
 """The most passes over the wraps of one path (:meth:`MusclePaths._settle`)."""
 
 

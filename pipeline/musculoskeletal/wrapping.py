@@ -46,7 +46,7 @@ its component of largest magnitude μ = |d_k|, c₁ is
 - (μ ≥ 0.9) the point of the ellipse in the plane x_k = 0 nearest the point of the line where x_k = 0
   (faded toward the fan as that point nears the ends of the chord inside the ellipsoid, 30 % of it);
 - (μ ≤ 0.7073) the point of the surface nearest ``m + v̄``, m the chord's mid-point and v̄ the mean unit
-  vector from 298 evenly spaced points of the chord to their nearest surface points (the "fan");
+  vector from the points of the chord to their nearest surface points (the "fan", :data:`FAN_NODES`);
 - in between, the surface point nearest the blend of the two by (μ − 0.7073)/(0.9 − 0.7073);
 
 and with a quadrant, c₁'s coordinate on that axis changes sign when it lies on the other side (OpenSim
@@ -214,8 +214,9 @@ def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
     return _segment(P, S, active, t1, t2, R * theta)
 
 
-FAN_SAMPLES = 300
-"""The chord of an ellipsoid wrap is sampled at i/300, i = 1 … 298, for the fan (OpenSim's)."""
+FAN_NODES = 24
+"""The fan's mean unit vector over the chord: Gauss–Legendre nodes (OpenSim sums 298 evenly spaced samples,
+i/300, i = 1 … 298: the same mean to O(1/300), at a twelfth of the cost)."""
 
 FAN_BLEND = (0.7073, 0.9)
 """|d_k| below which c₁ comes from the fan alone, above which from the axis plane alone (OpenSim's)."""
@@ -224,27 +225,37 @@ AXIS_PLANE_FADE = 0.3
 """The share of the chord at either end over which the axis-plane c₁ fades into the fan (OpenSim's)."""
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
+_FAN_NODES = 0.5 * (1 + np.polynomial.legendre.leggauss(FAN_NODES)[0])
 
 
 def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
     """The points (…, d) of the ellipsoid (or ellipse, d = 2) Σ (x_i/a_i)² = 1 nearest the points u (…, d).
 
-    x_i = a_i² u_i/(t + a_i²) with t the root of Σ a_i² u_i²/(t + a_i²)² = 1 in (−min a_i², ∞), where the
-    left side decreases and is convex: Newton's method from t₀ = −a_min² + a_min |u_min| (left of the root)
-    rises to it monotonically. A point inside on the plane u_min = 0 with no root there (t = −a_min²) has
+    x_i = a_i² u_i/(t + a_i²) with t the root of F(t) = Σ a_i² u_i²/(t + a_i²)² = 1 in (−min a_i², ∞), where
+    F decreases: Newton's method on F^(−1/2) = 1 (nearly linear near the pole, where F is not) from
+    t₀ = −a_min² + a_min |u_min| (left of the root), each point until its step is below 1e-15 of a_min²,
+    kept within the interval. A point inside on the plane u_min = 0 with no root there (t = −a_min²) has
     two nearest points, x_min = ±a_min √(1 − Σ_{j≠min} (x_j/a_j)²): the + one is returned."""
+    shape = u.shape
+    u = u.reshape(-1, shape[-1])
     a2 = a * a
     k = int(np.argmin(a))
-    t = -a2[k] + a[k] * np.maximum(np.abs(u[..., k]), 1e-12 * a[k])
-    for _ in range(60):
-        q = a2 / (t[..., None] + a2)
-        f = ((q * u / a) ** 2).sum(axis=-1) - 1.0
-        df = -2.0 * ((q * u / a) ** 2 / (t[..., None] + a2)).sum(axis=-1)
-        step = f / np.where(df < 0, df, -1.0)
-        t = t - step
-        if np.all(np.abs(step) <= 1e-15 * (np.abs(t) + a2[k])):
+    pole = -a2[k]
+    t = pole + a[k] * np.maximum(np.abs(u[:, k]), 1e-12 * a[k])
+    todo = np.arange(len(u))
+    for _ in range(100):
+        uu, tt = u[todo], t[todo]
+        terms = a2 * uu**2 / (tt[:, None] + a2) ** 2
+        F = terms.sum(axis=1)
+        dF = -2.0 * (terms / (tt[:, None] + a2)).sum(axis=1)
+        phi, dphi = F ** -0.5 - 1.0, -0.5 * F ** -1.5 * dF
+        new = tt - phi / np.where(dphi > 0, dphi, np.inf)
+        new = np.where(new > pole, new, 0.5 * (tt + pole))
+        t[todo] = new
+        todo = todo[np.abs(new - tt) > 1e-15 * a2[k]]
+        if not len(todo):
             break
-    x = a2 * u / (t[..., None] + a2)
+    x = a2 * u / (t[:, None] + a2)
     off = np.abs(((x / a) ** 2).sum(axis=-1) - 1.0) > 1e-9
     if off.any():                                              # the degenerate case: t = −a_min²
         others = [j for j in range(len(a)) if j != k]
@@ -254,7 +265,7 @@ def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
                                     where=gap > 0)
         rows[:, k] = a[k] * np.sqrt(np.maximum(0.0, 1.0 - ((rows[:, others] / a[others]) ** 2).sum(axis=-1)))
         x[off] = rows
-    return x
+    return x.reshape(shape)
 
 
 def _plane_point(P, S, a, quadrant):
@@ -282,9 +293,9 @@ def _plane_point(P, S, a, quadrant):
         on = k == axis
         axis_plane[on, axis] = sv[on, axis]
         axis_plane[np.ix_(on, rest)] = nearest_on_ellipsoid(sv[np.ix_(on, rest)], a[rest])
-    samples = np.arange(1, FAN_SAMPLES - 1) / FAN_SAMPLES
-    points = r1[:, None] + samples[None, :, None] * chord[:, None]
-    blades = _unit(nearest_on_ellipsoid(points, a) - points).sum(axis=1)
+    points = r1[:, None] + _FAN_NODES[None, :, None] * chord[:, None]
+    weights = np.polynomial.legendre.leggauss(FAN_NODES)[1]
+    blades = (_unit(nearest_on_ellipsoid(points, a) - points) * weights[None, :, None]).sum(axis=1)
     fan = nearest_on_ellipsoid(0.5 * (r1 + r2) + _unit(blades), a)
     w = np.clip((mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 0.0, 1.0)[:, None]
     c1 = np.where(w >= 1.0, axis_plane, nearest_on_ellipsoid(w * axis_plane + (1 - w) * fan, a))
