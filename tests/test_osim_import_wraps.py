@@ -59,25 +59,31 @@ def test_imported_wrapped_paths_match_opensim(imported):
         assert np.max(np.abs(arms[:, m] - ref[f"{name}_moment_arm_r_elbow_flex"])) < 5e-4, name
 
 
-def test_path_wrap_range_is_renumbered_on_the_imported_points(tmp_path):
-    """BIClong's range [2, 3] becomes [2, 3] of the imported path; a range on BRA's two points stays whole."""
+def edited_arm26(folder, edit):
+    """arm26.osim with ``edit`` applied to its XML tree, written into ``folder``: the imported limb's reader."""
     tree = ET.parse(ARM)
-    for w in tree.getroot().iter("PathWrap"):
-        if w.findtext("wrap_object") == "TRI":
-            w.find("range").text = "1 2"
-    tree.write(tmp_path / "arm26.osim")
-    limb = import_limb(read_osim(tmp_path / "arm26.osim"), BODIES, ["TRIlat", "BRA"])
+    edit(tree.getroot())
+    tree.write(folder / "arm26.osim")
+    return read_osim(folder / "arm26.osim")
+
+
+def test_path_wrap_range_is_renumbered_on_the_imported_points(tmp_path):
+    """The TRI wraps' range set to [1, 2]: the first segment of TRIlat's five points, BRA's whole two-point path."""
+    def first_segment(root):
+        for w in root.iter("PathWrap"):
+            if w.findtext("wrap_object") == "TRI":
+                w.find("range").text = "1 2"
+
+    limb = import_limb(edited_arm26(tmp_path, first_segment), BODIES, ["TRIlat", "BRA"])
     assert limb.muscle_set["TRIlat"].wraps[0].range == (1, 2)
     assert limb.muscle_set["BRA"].wraps[0].range is None
 
 
 def test_inactive_wrap_object_is_left_out_with_a_note(tmp_path):
-    tree = ET.parse(ARM)
-    for el in tree.getroot().iter("WrapCylinder"):
-        if el.get("name") == "TRI":
-            el.find("active").text = "false"
-    tree.write(tmp_path / "arm26.osim")
-    limb = import_limb(read_osim(tmp_path / "arm26.osim"), BODIES, ["BRA"])
+    def inactive(root):
+        next(el for el in root.iter("WrapCylinder") if el.get("name") == "TRI").find("active").text = "false"
+
+    limb = import_limb(edited_arm26(tmp_path, inactive), BODIES, ["BRA"])
     assert limb.muscle_set["BRA"].wraps == () and limb.muscle_set.surfaces == ()
     assert "BRA: wrap over TRI left out (inactive in the model)" in limb.notes
 
