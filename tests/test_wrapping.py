@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from pipeline.musculoskeletal.wrapping import (
-    QUADRANTS,
+    QUADRANT_SIDES,
     nearest_on_ellipsoid,
     wrap_cylinder,
     wrap_ellipsoid,
@@ -151,8 +151,8 @@ def test_cylinder_quadrant_chooses_the_side(quadrant):
     side the path goes round, the tangent points (and the path) on that side."""
     P = np.array([[0.06, 0.002, 0.0]])
     S = np.array([[-0.06, 0.002, 0.0]])
-    w = wrap_cylinder(P, S, 0.02, 1.0, QUADRANTS[quadrant])
-    sign = QUADRANTS[quadrant][1]
+    w = wrap_cylinder(P, S, 0.02, 1.0, QUADRANT_SIDES[quadrant])
+    sign = QUADRANT_SIDES[quadrant][1]
     assert w.active[0]
     assert sign * w.t1[0, 1] > 0 and sign * w.t2[0, 1] > 0
     free = wrap_cylinder(P, S, 0.02, 1.0)
@@ -165,7 +165,7 @@ def test_cylinder_quadrant_wraps_a_path_on_the_forbidden_side():
     """Both points on the −x side of a +x cylinder: the path goes round the +x side, as OpenSim's."""
     P = np.array([[-0.05, 0.04, 0.0]])
     S = np.array([[-0.05, -0.04, 0.0]])
-    w = wrap_cylinder(P, S, 0.02, 1.0, QUADRANTS["x"])
+    w = wrap_cylinder(P, S, 0.02, 1.0, QUADRANT_SIDES["x"])
     assert w.active[0] and w.t1[0, 0] > 0 and w.t2[0, 0] > 0
 
 

@@ -95,6 +95,7 @@ from scipy.interpolate import CubicHermiteSpline, PPoly
 from muscles.parameters import FiberType, MuscleParameters, ParameterError
 from muscles.thelen2003 import PARAMETER_NAMES, Thelen2003Arrays, Thelen2003Parameters, thelen2003_arrays
 from pipeline.errors import InputError, check_name, require_file
+from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES
 
 MODELS = ("thesis", "thelen2003")
 """The muscle models a muscle set may choose (its ``model`` key): the thesis's, OpenSim's Thelen2003Muscle."""
@@ -136,16 +137,14 @@ class PathPoint:
 SURFACE_KINDS = ("cylinder", "sphere", "ellipsoid")
 """The wrapping surfaces a muscle set may declare."""
 
-QUADRANTS = ("all", "x", "-x", "y", "-y", "z", "-z")
-"""The sides a path may be held to (OpenSim's ``quadrant``)."""
-
 
 @dataclass(frozen=True)
 class WrapSurface:
     """A wrapping surface fixed in ``link``: its centre ``xyz`` [m] and axes (body-fixed X-Y-Z angles
     ``rotation`` [rad]) in the link frame; a cylinder's or sphere's ``radius`` [m] (NaN for an ellipsoid);
-    a cylinder's ``length`` along its z axis [m]; ``quadrant``, one of :data:`QUADRANTS`; an ellipsoid's
-    semi-axes ``dimensions`` along its x, y, z [m]."""
+    a cylinder's ``length`` along its z axis [m]; ``quadrant``, a key of
+    :data:`~pipeline.musculoskeletal.wrapping.QUADRANT_SIDES`; an ellipsoid's semi-axes ``dimensions``
+    along its x, y, z [m]."""
 
     name: str
     kind: str
@@ -349,9 +348,9 @@ def _surfaces(file, entries) -> tuple[WrapSurface, ...]:
         if e["kind"] not in SURFACE_KINDS:
             raise InputError(f"unknown kind {e['kind']!r}", file=file, item=item,
                              fix="use " + " or ".join(f'"{c}"' for c in SURFACE_KINDS))
-        if e.get("quadrant", "all") not in QUADRANTS:
+        if e.get("quadrant", "all") not in QUADRANT_SIDES:
             raise InputError(f"unknown quadrant {e['quadrant']!r}", file=file, item=item,
-                             fix="use " + ", ".join(f'"{c}"' for c in QUADRANTS))
+                             fix="use " + ", ".join(f'"{c}"' for c in QUADRANT_SIDES))
         if ("length" in e) != (e["kind"] == "cylinder"):
             raise InputError("a cylinder needs a length [m], a sphere or ellipsoid has none", file=file, item=item)
         if ("radius" in e) == (e["kind"] == "ellipsoid") or ("dimensions" in e) != (e["kind"] == "ellipsoid"):

@@ -49,7 +49,7 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.natural_coordinates import GROUND_BODY, Model
 from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint, WrapSurface
-from pipeline.musculoskeletal.wrapping import QUADRANTS, wrap_cylinder, wrap_ellipsoid, wrap_sphere
+from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES, wrap_cylinder, wrap_ellipsoid, wrap_sphere
 
 
 @dataclass(frozen=True)
@@ -122,10 +122,10 @@ class _BoundSurface:
         local P, S (f, 3)."""
         s = self.surface
         if s.kind == "cylinder":
-            return wrap_cylinder(P, S, s.radius, s.length, QUADRANTS[s.quadrant])
+            return wrap_cylinder(P, S, s.radius, s.length, QUADRANT_SIDES[s.quadrant])
         if s.kind == "ellipsoid":
-            return wrap_ellipsoid(P, S, s.dimensions, QUADRANTS[s.quadrant])
-        return wrap_sphere(P, S, s.radius, QUADRANTS[s.quadrant])
+            return wrap_ellipsoid(P, S, s.dimensions, QUADRANT_SIDES[s.quadrant])
+        return wrap_sphere(P, S, s.radius, QUADRANT_SIDES[s.quadrant])
 
 
 

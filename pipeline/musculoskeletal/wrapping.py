@@ -72,10 +72,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KINDS = ("cylinder", "sphere", "ellipsoid")
-"""The surfaces :func:`wrap_path` computes."""
-
-QUADRANTS = {"all": None, "x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0),
+QUADRANT_SIDES = {"all": None, "x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0),
              "-z": (2, -1.0)}
 """OpenSim's ``quadrant`` values: the side (axis index, sign) the path must pass, None for any side."""
 

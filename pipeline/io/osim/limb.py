@@ -78,7 +78,8 @@ from pipeline.io.osim.model import (
 )
 from pipeline.multibody.rotations import rotation_about
 from pipeline.multibody.urdf import CoupledTranslation
-from pipeline.musculoskeletal.muscle_set import QUADRANTS, MuscleDefinition, MuscleSet, PathPoint, PathWrap, WrapSurface
+from pipeline.musculoskeletal.muscle_set import MuscleDefinition, MuscleSet, PathPoint, PathWrap, WrapSurface
+from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES
 
 SAMPLE_TOLERANCE = 1e-7
 """Largest distance [m] between a sampled moving point (linear interpolation) and OpenSim's spline."""
@@ -650,7 +651,7 @@ def import_muscle(model: OsimModel, name: str, bodies: set[str], limb_coordinate
                           MuscleSource(m.kind, tuple(labels), tuple(changes)), tuple(notes), surfaces)
 
 
-SURFACE_KINDS = {"WrapCylinder": "cylinder", "WrapSphere": "sphere", "WrapEllipsoid": "ellipsoid"}
+WRAP_OBJECT_KINDS = {"WrapCylinder": "cylinder", "WrapSphere": "sphere", "WrapEllipsoid": "ellipsoid"}
 """The OpenSim wrap objects imported, and the muscle set's surface kind of each."""
 
 
@@ -661,16 +662,16 @@ def _wraps(model: OsimModel, m, item: str, bodies: set[str], kept: list[int], no
     wraps, surfaces = [], []
     for w in m.wraps:
         o = model.wrap_objects[w.wrap_object]
-        if o.kind not in SURFACE_KINDS:
+        if o.kind not in WRAP_OBJECT_KINDS:
             raise _error(model, f"{item}/{w.wrap_object}", f"{o.kind} is not supported (WrapCylinder, WrapSphere "
                          "and WrapEllipsoid are)", fix="pass --drop-wrap to import the straight-line path, as OpenSim "
                                                        "computes it with wrapping off")
         if o.body not in bodies:
             raise _error(model, f"{item}/{w.wrap_object}", f"wrap object is on body '{o.body}', which is not imported",
                          fix="add the body to --bodies, or pass --drop-wrap")
-        if o.quadrant not in QUADRANTS:
+        if o.quadrant not in QUADRANT_SIDES:
             raise _error(model, f"bodyset/{o.body}/{o.name}", f"quadrant '{o.quadrant}' is not known",
-                         fix="use one of " + ", ".join(QUADRANTS))
+                         fix="use one of " + ", ".join(QUADRANT_SIDES))
         start = 0 if w.range[0] < 1 else w.range[0] - 1
         end = len(m.points) - 1 if w.range[1] < 1 else w.range[1] - 1
         inside = [j for j, k in enumerate(kept) if start <= k <= end]
@@ -682,7 +683,7 @@ def _wraps(model: OsimModel, m, item: str, bodies: set[str], kept: list[int], no
         whole = inside[0] == 0 and inside[-1] == len(kept) - 1
         wraps.append(PathWrap(o.name, None if whole else (inside[0] + 1, inside[-1] + 1)))
         ellipsoid = o.kind == "WrapEllipsoid"
-        surfaces.append(WrapSurface(o.name, SURFACE_KINDS[o.kind], o.body, o.translation, o.xyz_body_rotation,
+        surfaces.append(WrapSurface(o.name, WRAP_OBJECT_KINDS[o.kind], o.body, o.translation, o.xyz_body_rotation,
                                     math.nan if ellipsoid else o.radius,
                                     o.length if o.kind == "WrapCylinder" else math.inf, o.quadrant,
                                     o.dimensions if ellipsoid else None))
