@@ -211,3 +211,23 @@ def test_nearest_point_on_an_ellipsoid_is_where_the_normal_points_back():
     assert np.max(np.abs(((x / a) ** 2).sum(axis=1) - 1)) < 1e-12
     normal = x / a**2
     assert np.max(np.linalg.norm(np.cross(normal, u - x), axis=1) / np.linalg.norm(normal, axis=1)) < 1e-12
+
+
+def test_ellipsoid_gradient_neglects_only_the_turning_of_the_plane():
+    """On an ellipsoid the length is a minimum within OpenSim's plane, not over the surface: ∂L/∂P taken as
+    the straight part's direction is off by the plane's turning, measured here against central differences
+    over random wraps: a median below 2 % of the unit vector (wrap_sphere's gradient is exact)."""
+    a = np.array([0.035, 0.02, 0.025])
+    P = RNG.normal(size=(400, 3)) * 0.06
+    S = -P + RNG.normal(size=(400, 3)) * 0.02
+    on = wrap_ellipsoid(P, S, a).active
+    P, S = P[on], S[on]
+    w = wrap_ellipsoid(P, S, a)
+    h = 1e-7
+    errors = []
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = h
+        d = (wrap_ellipsoid(P + e, S, a).length - wrap_ellipsoid(P - e, S, a).length) / (2 * h)
+        errors.append(np.abs(d - w.d_first[:, k]))
+    assert np.median(np.max(errors, axis=0)) < 0.02

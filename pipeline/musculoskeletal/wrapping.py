@@ -60,10 +60,10 @@ Derivatives. L is a minimum over the tangent points on the surface, so (envelope
 with respect to P and S is the unit vector along the straight part: ``∂L/∂P = (P − T₁)/|P − T₁|``,
 ``∂L/∂S = (S − T₂)/|S − T₂|``; for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
 points are moving points held fixed in the surface's link at their current place (their sliding on the
-surface changes L only at second order). Where the wrap is inactive, T₁ = S and T₂ = P are not used:
-the result holds the straight segment (``length = |S − P|``). On an ellipsoid L is a minimum only within
-the plane, which moves with P and S: the same gradient then neglects the plane's turning (measured in
-``tests/test_wrapping.py``).
+surface changes L only at second order). Where the wrap is inactive the result holds the straight
+segment (``length = |S − P|``, t1 = P, t2 = S). On an ellipsoid L is a minimum only within the plane,
+which moves with P and S: the same gradient then neglects the plane's turning, an error of the order of
+1 % of the unit vector (``tests/test_wrapping.py``; 0.04 mm median in arm26's shoulder moment arms).
 """
 
 from __future__ import annotations
