@@ -38,6 +38,7 @@ evaluated one by one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,6 +118,16 @@ class _BoundSurface:
         axes = np.einsum("kiq,fq->fik", self.axes_map, q) + self.axes_offset.T
         return centre, axes
 
+    def within_reach(self, P, S, centre) -> bool:
+        """Whether the segments P → S (f, 3) [m] come, at some frame, within the sphere round the surface
+        (centre (f, 3)) that holds it: a segment that never does cannot touch it."""
+        s = self.surface
+        reach = {"cylinder": math.hypot(s.radius, s.length / 2), "sphere": s.radius}.get(
+            s.kind, max(s.dimensions or (0.0,)))
+        d = S - P
+        t = np.clip(((centre - P) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
+        return bool(np.any(np.linalg.norm(P + t[:, None] * d - centre, axis=1) < reach))
+
     def wrap(self, P, S):
         """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere`` or ``wrap_ellipsoid`` of
         local P, S (f, 3)."""
@@ -160,7 +171,8 @@ class _Node:
             return w @ self.jacobian if self.jacobian.ndim == 2 else np.einsum("fi,fiq->fq", w, self.jacobian)
         b = self.surface
         xyz = b.centre + self.local @ b.rotation.T                     # in the link frame
-        return w @ b.C_origin + sum(xyz[:, c, None] * (w @ b.dC[c]) for c in range(3))
+        # Σ_c xyz_c wᵀ dC[c] as one product: (xyz ⊗ w) (f, 9) by dC (9, n_q)
+        return w @ b.C_origin + (xyz[:, :, None] * w[:, None, :]).reshape(len(w), 9) @ b.dC.reshape(9, -1)
 
 
 @dataclass(frozen=True)
@@ -394,8 +406,11 @@ class MusclePaths:
                 if len(inside) < 2:
                     continue
                 start, end = nodes.index(node_of[inside[0]]), nodes.index(node_of[inside[-1]])
-                candidates = [i for i in range(start, end) if nodes[i].surface_after is None]
                 centre, axes = bound.frame(qf)
+                candidates = [i for i in range(start, end) if nodes[i].surface_after is None and
+                              bound.within_reach(nodes[i].position, nodes[i + 1].position, centre)]
+                if not candidates:
+                    continue
                 P = np.concatenate([nodes[i].position for i in candidates])
                 S = np.concatenate([nodes[i + 1].position for i in candidates])
                 rep = (len(candidates), 1)
