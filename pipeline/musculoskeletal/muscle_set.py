@@ -36,6 +36,26 @@ Thelen's force–velocity and the fixed-width pennation model; :mod:`muscles.the
 muscles give their Thelen parameters in a ``thelen2003`` table under OpenSim's property names
 (OpenSim 4.6's default for each one omitted, here or in ``[defaults] thelen2003``).
 
+A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`; OpenSim's
+WrapCylinder, WrapSphere and WrapEllipsoid), declared once in the set and named by the muscles that wrap over them, in
+the order they apply::
+
+    [[surface]]
+    name = "TRI"
+    kind = "cylinder"             # or "sphere", "ellipsoid" (then dimensions = [a, b, c], no radius)
+    link = "arm"
+    xyz = [0.0028, -0.2919, -0.0069]      # the surface's centre in the link frame [m]
+    rotation = [-0.14, -0.0063, 0.155]    # body-fixed X-Y-Z angles of its axes in the link [rad]
+    radius = 0.016                # [m]
+    length = 0.05                 # cylinder only, along its z axis [m]
+    quadrant = "all"              # the side the path passes: all, x, -x, y, -y (OpenSim's)
+
+    [[muscle]]
+    name = "TRIlat"
+    ...
+    wraps = [ { surface = "TRI", range = [1, 5] } ]     # range: first and last path point (1-based),
+                                                        # optional (default: the whole path)
+
 Muscle and fiber-type names become column labels of the result tables (``<muscle>.force``), so each
 must pass :func:`pipeline.errors.name_problem`: one word, no spaces, commas, quotes, #, =, $, / or \\.
 
@@ -58,6 +78,7 @@ from scipy.interpolate import CubicHermiteSpline, PPoly
 from muscles.parameters import FiberType, MuscleParameters, ParameterError
 from muscles.thelen2003 import Thelen2003Arrays, Thelen2003Parameters, thelen2003_arrays
 from pipeline.errors import InputError, check_name, require_file
+from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES
 
 MODELS = ("thesis", "thelen2003")
 """The muscle models a muscle set may choose (its ``model`` key): the thesis's, OpenSim's Thelen2003Muscle."""
@@ -96,6 +117,38 @@ class PathPoint:
         return self.table()(np.clip(float(joint_values[joint]), q[0], q[-1]))
 
 
+SURFACE_KINDS = ("cylinder", "sphere", "ellipsoid")
+"""The wrapping surfaces a muscle set may declare."""
+
+
+@dataclass(frozen=True)
+class WrapSurface:
+    """A wrapping surface fixed in ``link``: its centre ``xyz`` [m] and axes (body-fixed X-Y-Z angles
+    ``rotation`` [rad]) in the link frame; a cylinder's or sphere's ``radius`` [m] (NaN for an ellipsoid);
+    a cylinder's ``length`` along its z axis [m]; ``quadrant``, a key of
+    :data:`~pipeline.musculoskeletal.wrapping.QUADRANT_SIDES`; an ellipsoid's semi-axes ``dimensions``
+    along its x, y, z [m]."""
+
+    name: str
+    kind: str
+    link: str
+    xyz: tuple[float, float, float]
+    rotation: tuple[float, float, float]
+    radius: float
+    length: float = math.inf
+    quadrant: str = "all"
+    dimensions: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class PathWrap:
+    """A muscle's wrap over the surface named ``surface``, applying to the segments between its path points
+    ``range`` = (first, last), 1-based (None: the whole path)."""
+
+    surface: str
+    range: tuple[int, int] | None = None
+
+
 @dataclass(frozen=True)
 class MuscleDefinition:
     """A muscle: its parameters, its path (origin first) and, in a ``thelen2003`` set, its Thelen2003
@@ -104,6 +157,7 @@ class MuscleDefinition:
     parameters: MuscleParameters
     path: tuple[PathPoint, ...]
     thelen2003: Thelen2003Parameters | None = None
+    wraps: tuple[PathWrap, ...] = ()
 
     @property
     def name(self) -> str:
@@ -113,11 +167,13 @@ class MuscleDefinition:
 @dataclass(frozen=True)
 class MuscleSet:
     """The muscles of a limb, in file order, and their model (one of :data:`MODELS`): a ``thelen2003``
-    set gives every muscle its Thelen2003 parameters, a ``thesis`` set none."""
+    set gives every muscle its Thelen2003 parameters, a ``thesis`` set none. ``surfaces``: the wrapping
+    surfaces the muscles' ``wraps`` name."""
 
     muscles: tuple[MuscleDefinition, ...]
     source: str = ""
     model: str = "thesis"
+    surfaces: tuple[WrapSurface, ...] = ()
 
     def __post_init__(self):
         if self.model not in MODELS:
@@ -146,12 +202,12 @@ class MuscleSet:
         raise KeyError(name)
 
     def subset(self, names: list[str]) -> MuscleSet:
-        return MuscleSet(tuple(self[n] for n in names), self.source, self.model)
+        return MuscleSet(tuple(self[n] for n in names), self.source, self.model, self.surfaces)
 
     def with_parameters(self, **changes) -> MuscleSet:
         """The same muscles with ``changes`` applied to every muscle's parameters (e.g. ``a_min=0.01``)."""
         return MuscleSet(tuple(replace(m, parameters=replace(m.parameters, **changes)) for m in self.muscles),
-                         self.source, self.model)
+                         self.source, self.model, self.surfaces)
 
     def thelen2003_arrays(self) -> Thelen2003Arrays | None:
         """The stacked Thelen2003 parameters of a ``thelen2003`` set; None for a ``thesis`` set."""
@@ -213,6 +269,8 @@ SET_TABLE = KeyTable("top level", "The file's top-level keys.", (
     Key("defaults", "table", "keys every `[[muscle]]` takes unless it gives them itself", default="none"),
     Key("muscle", "array of tables", "the muscles, one `[[muscle]]` table each, in the order of the result tables",
         allowed="at least one"),
+    Key("surface", "array of tables", "the wrapping surfaces the muscles' paths may pass over, one `[[surface]]` "
+        "table each (below)", default="none"),
     Key("source", "table", "provenance (what an import writes there: the model, its credits, the original names); "
         "not read", default="none"),
 ))
@@ -244,6 +302,8 @@ MUSCLE_TABLE = KeyTable("`[[muscle]]`", "One muscle: its parameters (`muscles.pa
         default="OpenSim 4.6's defaults"),
     Key("path", "array of tables", "origin, via points and insertion, in order (path points, below)",
         allowed="at least 2 points"),
+    Key("wraps", "array of tables", "the surfaces the path wraps over, in the order they apply "
+        "(`wraps = [{ surface, range }, …]`, below)", default="none: straight segments"),
 ))
 
 FIBER_TYPE_TABLE = KeyTable("`fatigue` and the entries of `fiber_types`",
@@ -314,8 +374,35 @@ MOVING_TABLE = KeyTable("`moving` (of a path point)",
     Key("dz", "list of numbers", "dz/dq at each q", "m/rad", "none", "with dx, dy"),
 ))
 
+SURFACE_TABLE = KeyTable("`[[surface]]`",
+                         "A wrapping surface fixed in a link (OpenSim's WrapCylinder, WrapSphere, WrapEllipsoid; "
+                         "`pipeline.musculoskeletal.wrapping`): a path that would pass through it goes around it, "
+                         "by the shortest way on the side its `quadrant` allows.", (
+    Key("name", "string", "the surface's name, unique in the set, which a muscle's `wraps` names"),
+    Key("kind", "string", "the surface's shape", allowed=" \\| ".join(f'`"{k}"`' for k in SURFACE_KINDS)),
+    Key("link", "string", "the URDF link the surface is fixed in"),
+    Key("xyz", "3 numbers", "the surface's centre in the link's frame", "m"),
+    Key("rotation", "3 numbers", "body-fixed X-Y-Z angles of the surface's axes in the link's frame (a cylinder's "
+        "axis is its z)", "rad"),
+    Key("radius", "number", "radius (cylinder, sphere)", "m", "none for an ellipsoid, **required** otherwise", "> 0"),
+    Key("length", "number", "length along the axis (cylinder only)", "m", "none for a sphere or ellipsoid, "
+        "**required** for a cylinder", "> 0"),
+    Key("dimensions", "3 numbers", "semi-axes a, b, c (ellipsoid only)", "m", "none for a cylinder or sphere, "
+        "**required** for an ellipsoid", "> 0"),
+    Key("quadrant", "string", "the side the path passes on (OpenSim's quadrant)", default='`"all"`',
+        allowed=" \\| ".join(f'`"{q}"`' for q in QUADRANT_SIDES)),
+))
+
+WRAP_TABLE = KeyTable("`wraps` (of a muscle)",
+                      "One surface a muscle's path wraps over (OpenSim's PathWrap); several apply in their order.", (
+    Key("surface", "string", "the name of a `[[surface]]` of the set"),
+    Key("range", "2 integers", "the first and last path points (1-based) between which the wrap may act: it "
+        "wraps the first segment of the range it touches", default="the whole path", allowed="1 ≤ first < last ≤ "
+        "the path's points"),
+))
+
 FORMAT = (SET_TABLE, DEFAULTS_TABLE, MUSCLE_TABLE, FIBER_TYPE_TABLE, THELEN2003_TABLE, POINT_TABLE, ACTIVE_TABLE,
-          MOVING_TABLE)
+          MOVING_TABLE, SURFACE_TABLE, WRAP_TABLE)
 """Every table of the muscle-set format, in the order of the reference."""
 
 _DEFAULT_KEYS = tuple(k for k in MUSCLE_TABLE.names if k != "name")
@@ -434,6 +521,74 @@ def _path_point(file, item, k, p) -> PathPoint:
     return PathPoint(str(p["link"]), xyz, active, moving, slopes)
 
 
+def _triple(file, item, name, value) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise InputError(f"{name} must be three numbers, got {value!r}", file=file, item=item)
+    return tuple(_number(file, item, name, v) for v in value)
+
+
+def _surfaces(file, entries) -> tuple[WrapSurface, ...]:
+    """The ``[[surface]]`` tables: every field checked (module docstring)."""
+    if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
+        raise InputError("must be a list of tables", file=file, item="surface", fix="write each as [[surface]]")
+    out = []
+    for k, e in enumerate(entries):
+        name = e.get("name")
+        check_name(name, file=file, item=f"surface {name!r}" if isinstance(name, str) and name else f"surface #{k + 1}")
+        item = f"surface '{name}'"
+        _known_fields(file, item, e, SURFACE_TABLE.names)
+        if name in {s.name for s in out}:
+            raise InputError("defined twice", file=file, item=item, fix="give each surface its own name")
+        shape = "dimensions" if e.get("kind") == "ellipsoid" else "radius"
+        missing = [f for f in ("kind", "link", "xyz", "rotation", shape) if f not in e]
+        if missing:
+            raise InputError(f"missing {', '.join(missing)}", file=file, item=item)
+        if e["kind"] not in SURFACE_KINDS:
+            raise InputError(f"unknown kind {e['kind']!r}", file=file, item=item,
+                             fix="use " + " or ".join(f'"{c}"' for c in SURFACE_KINDS))
+        if e.get("quadrant", "all") not in QUADRANT_SIDES:
+            raise InputError(f"unknown quadrant {e['quadrant']!r}", file=file, item=item,
+                             fix="use " + ", ".join(f'"{c}"' for c in QUADRANT_SIDES))
+        if ("length" in e) != (e["kind"] == "cylinder"):
+            raise InputError("a cylinder needs a length [m], a sphere or ellipsoid has none", file=file, item=item)
+        if ("radius" in e) == (e["kind"] == "ellipsoid") or ("dimensions" in e) != (e["kind"] == "ellipsoid"):
+            raise InputError("an ellipsoid has dimensions (three semi-axes [m]), a cylinder or sphere a radius [m]",
+                             file=file, item=item)
+        radius = _number(file, item, "radius", e["radius"]) if "radius" in e else math.nan
+        length = _number(file, item, "length", e["length"]) if "length" in e else math.inf
+        dimensions = _triple(file, item, "dimensions", e["dimensions"]) if "dimensions" in e else None
+        if not all(v > 0 for v in (length, *(dimensions or (radius,)))):
+            raise InputError("radius, length and dimensions must be positive [m]", file=file, item=item)
+        out.append(WrapSurface(name, e["kind"], str(e["link"]), _triple(file, item, "xyz", e["xyz"]),
+                               _triple(file, item, "rotation", e["rotation"]), radius, length,
+                               e.get("quadrant", "all"), dimensions))
+    return tuple(out)
+
+
+def _wraps(file, item, spec, surfaces, n_points) -> tuple[PathWrap, ...]:
+    """A muscle's ``wraps`` list: surfaces declared in the set, ranges within its path."""
+    if not isinstance(spec, list) or not all(isinstance(w, dict) for w in spec):
+        raise InputError("wraps must be a list of tables", file=file, item=item,
+                         fix='write wraps = [{ surface = "name", range = [first, last] }]')
+    out = []
+    for k, w in enumerate(spec):
+        label = f"{item}: wrap {k + 1}"
+        _known_fields(file, label, w, WRAP_TABLE.names)
+        if w.get("surface") not in surfaces:
+            raise InputError(f"surface {w.get('surface')!r} is not declared", file=file, item=label,
+                             fix="use one of: " + (", ".join(sorted(surfaces)) or "(none: add a [[surface]])"))
+        point_range = None
+        if "range" in w:
+            r = w["range"]
+            if (not isinstance(r, list) or len(r) != 2 or not all(isinstance(v, int) and not isinstance(v, bool)
+                                                                   for v in r) or not 1 <= r[0] < r[1] <= n_points):
+                raise InputError(f"range must be two path point numbers 1 <= first < last <= {n_points}, got {r!r}",
+                                 file=file, item=label)
+            point_range = (r[0], r[1])
+        out.append(PathWrap(w["surface"], point_range))
+    return tuple(out)
+
+
 def _model(file, data: dict) -> str:
     """The set's ``model`` key, checked against :data:`MODELS`."""
     model = data.get("model", "thesis")
@@ -480,6 +635,7 @@ def muscle_set_from_dict(data: dict, file: str | Path = "<muscle set>") -> Muscl
         raise InputError("no [[muscle]] entries", file=file, fix="add at least one [[muscle]] table")
     if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
         raise InputError("must be a list of tables", file=file, item="muscle", fix="write each muscle as [[muscle]]")
+    surfaces = _surfaces(file, data.get("surface", []))
     seen = set()
     muscles = []
     for k, entry in enumerate(entries):
@@ -512,9 +668,10 @@ def muscle_set_from_dict(data: dict, file: str | Path = "<muscle set>") -> Muscl
             raise InputError(f"path has {len(path) if isinstance(path, list) else 0} points, needs at least 2",
                              file=file, item=item, fix="give origin and insertion at least")
         thelen = _thelen2003(file, item, model, defaults, entry)
+        wraps = _wraps(file, item, spec["wraps"], {s.name for s in surfaces}, len(path)) if "wraps" in spec else ()
         muscles.append(MuscleDefinition(params, tuple(_path_point(file, item, j, p) for j, p in enumerate(path)),
-                                        thelen))
-    return MuscleSet(tuple(muscles), str(file), model)
+                                        thelen, wraps))
+    return MuscleSet(tuple(muscles), str(file), model, surfaces)
 
 
 def load_muscle_set(path: str | Path) -> MuscleSet:

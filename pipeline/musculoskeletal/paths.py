@@ -18,6 +18,16 @@ present points:
   rotates the child positively about the joint axis), with the other joint angles held fixed
   (:meth:`pipeline.multibody.natural_coordinates.Model.joint_tangent`).
 
+A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`), in the order
+its ``wraps`` list them, each over the first segment of its range (between its path points, the tangent
+points of the wraps before it included) that it touches at that frame (OpenSim's *mandatory* wrap); several
+wraps on one path are then settled together (:meth:`MusclePaths._settle`). The tangent points T₁, T₂ join
+the path as points fixed in the surface's link at their current place: the part on the surface adds its
+length to L but nothing to ``∂L/∂q``, exact since L is a minimum over the tangent points (envelope
+theorem, :mod:`~pipeline.musculoskeletal.wrapping`); so the generalised force ``−(∂L/∂q)ᵀ F`` of
+Eq. 3.28–3.34 holds with T₁, T₂ among the moving points, and the surface's link takes the reaction
+``F (u_in − u_out)`` at each of them.
+
 Everything is vectorised over frames: the kinematics of a whole motion is
 known before the per-frame optimisation starts. The muscles whose points are all
 fixed are evaluated together, every point's ``r_k = w_kᵀ Q_e`` stacked once
@@ -28,16 +38,19 @@ evaluated one by one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.interpolate import PPoly
+from scipy.spatial.transform import Rotation
 
 from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.natural_coordinates import GROUND_BODY, Model
-from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint
+from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint, WrapSurface
+from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES, wrap_cylinder, wrap_ellipsoid, wrap_sphere
 
 
 @dataclass(frozen=True)
@@ -78,6 +91,88 @@ class _BoundPoint:
     dC: np.ndarray | None = None             # (3, 3, n_q)
     r0_origin: np.ndarray | None = None
     dr0: np.ndarray | None = None            # (3, 3)
+
+
+@dataclass(frozen=True)
+class _BoundSurface:
+    """A wrapping surface on the model. A point at ``xyz`` in the surface's link lies at
+    ``(C_origin + Σ_c xyz_c dC[c]) q + r0_origin + xyz @ dr0`` [m]; the surface's centre at ``C_centre q +
+    r0_centre`` and its axes (columns of its rotation in ground) at ``axes_map[k] q + axes_offset[k]``.
+    ``rotation`` (3, 3) and ``centre`` (3,): its frame in the link's."""
+
+    surface: WrapSurface
+    C_origin: np.ndarray
+    dC: np.ndarray
+    r0_origin: np.ndarray
+    dr0: np.ndarray
+    rotation: np.ndarray
+    centre: np.ndarray
+    C_centre: np.ndarray
+    r0_centre: np.ndarray
+    axes_map: np.ndarray            # (3 axes, 3, n_q)
+    axes_offset: np.ndarray         # (3 axes, 3)
+
+    def frame(self, q):
+        """The centre (f, 3) and rotation (f, 3, 3) of the surface in ground at the frames q (f, n_q)."""
+        centre = q @ self.C_centre.T + self.r0_centre
+        axes = np.einsum("kiq,fq->fik", self.axes_map, q) + self.axes_offset.T
+        return centre, axes
+
+    def within_reach(self, P, S, centre) -> bool:
+        """Whether the segments P → S (f, 3) [m] come, at some frame, within the sphere round the surface
+        (centre (f, 3)) that holds it: a segment that never does cannot touch it."""
+        s = self.surface
+        reach = {"cylinder": math.hypot(s.radius, s.length / 2), "sphere": s.radius}.get(
+            s.kind, max(s.dimensions or (0.0,)))
+        d = S - P
+        t = np.clip(((centre - P) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
+        return bool(np.any(np.linalg.norm(P + t[:, None] * d - centre, axis=1) < reach))
+
+    def wrap(self, P, S):
+        """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere`` or ``wrap_ellipsoid`` of
+        local P, S (f, 3)."""
+        s = self.surface
+        if s.kind == "cylinder":
+            return wrap_cylinder(P, S, s.radius, s.length, QUADRANT_SIDES[s.quadrant])
+        if s.kind == "ellipsoid":
+            return wrap_ellipsoid(P, S, s.dimensions, QUADRANT_SIDES[s.quadrant])
+        return wrap_sphere(P, S, s.radius, QUADRANT_SIDES[s.quadrant])
+
+
+
+SETTLED = 1e-10
+"""[m] The tangent points of several wraps on one path are settled when none moves by more than this."""
+
+SETTLE_PASSES = 30
+"""The most passes over the wraps of one path (:meth:`MusclePaths._settle`)."""
+
+
+class _Node:
+    """A point of a wrapped path over the frames of one pattern: its ground ``position`` (f, 3) [m] and either
+    its Jacobian ``jacobian`` ((3, n_q) or (f, 3, n_q)), or, a tangent point, the ``surface`` it lies on, its
+    place ``local`` (f, 3) in the surface's frame, the frames where it is ``use``d and the node it stands
+    on at the others (``fallback``). ``surface_after``: the length (f,) [m] of the path on a surface from
+    this node to the next (None: a straight segment). ``order``: creation order; ``weight``: u_in − u_out."""
+
+    created = 0
+
+    def __init__(self, position, jacobian=None, surface=None, local=None, use=None, fallback=None):
+        self.position, self.jacobian = position, jacobian
+        self.surface, self.local, self.use, self.fallback = surface, local, use, fallback
+        self.surface_after = None
+        self.weight = None
+        _Node.created += 1
+        self.order = _Node.created
+
+    def gradient(self) -> np.ndarray:
+        """This node's part ``weightᵀ ∂r/∂q`` (f, n_q) of ∂L/∂q."""
+        w = self.weight
+        if self.surface is None:
+            return w @ self.jacobian if self.jacobian.ndim == 2 else np.einsum("fi,fiq->fq", w, self.jacobian)
+        b = self.surface
+        xyz = b.centre + self.local @ b.rotation.T                     # in the link frame
+        # Σ_c xyz_c wᵀ dC[c] as one product: (xyz ⊗ w) (f, 9) by dC (9, n_q)
+        return w @ b.C_origin + (xyz[:, :, None] * w[:, None, :]).reshape(len(w), 9) @ b.dC.reshape(9, -1)
 
 
 @dataclass(frozen=True)
@@ -132,8 +227,16 @@ class MusclePaths:
                                          fix="use one of: " + ", ".join(sorted(known_joints)))
                 bound.append(self._bind(p))
             self._points.append(bound)
+        surfaces = {s.name: s for s in muscle_set.surfaces}
+        for s in surfaces.values():
+            if s.link not in known_links:
+                raise InputError(f"link '{s.link}' is not in {model.file.name}", file=muscle_set.source,
+                                 item=f"surface '{s.name}'", fix="use one of: " + ", ".join(sorted(known_links)))
+        bound_surfaces = {name: self._bind_surface(s) for name, s in surfaces.items()
+                          if any(w.surface == name for m in muscle_set.muscles for w in m.wraps)}
+        self._wraps = [[(bound_surfaces[w.surface], w.range) for w in m.wraps] for m in muscle_set.muscles]
         fixed = [m for m, pts in enumerate(self._points) if all(p.active is None and p.moving_joint is None
-                                                                for p in pts)]
+                                                                for p in pts) and not self._wraps[m]]
         self._general = [m for m in range(len(self._points)) if m not in fixed]
         self._stacked = self._stack(fixed) if fixed else None
         self._angle_joints = sorted({p.active[0] for m in self._general for p in self._points[m] if p.active} |
@@ -156,6 +259,17 @@ class MusclePaths:
         return _BoundPoint(p.link, C, r0, p.active, joint, table, table.derivative(), C_origin,
                            np.array([Ck - C_origin for Ck, _ in slopes]), r0_origin,
                            np.array([rk - r0_origin for _, rk in slopes]))
+
+    def _bind_surface(self, s: WrapSurface) -> _BoundSurface:
+        C_origin, r0_origin = self._affine_parts(s.link, np.zeros(3))
+        slopes = [self._affine_parts(s.link, e) for e in np.eye(3)]
+        dC = np.array([Ck - C_origin for Ck, _ in slopes])
+        dr0 = np.array([rk - r0_origin for _, rk in slopes])
+        rotation = Rotation.from_euler("XYZ", s.rotation).as_matrix()
+        centre = np.asarray(s.xyz, float)
+        return _BoundSurface(s, C_origin, dC, r0_origin, dr0, rotation, centre,
+                             C_origin + np.einsum("c,ciq->iq", centre, dC), r0_origin + centre @ dr0,
+                             np.einsum("ck,ciq->kiq", rotation, dC), rotation.T @ dr0)
 
     def _stack(self, muscles: list[int]) -> _StackedPaths:
         n_q = self.model.n_q
@@ -244,6 +358,8 @@ class MusclePaths:
                 present[:, k] = (angles[joint] >= lo) & (angles[joint] <= hi)
         present[:, 0] = present[:, -1] = True                          # keep at least origin and insertion
         length, gradient = np.empty(n_f), np.empty((n_f, n_q))
+        if self._wraps[m]:
+            return self._wrapped_kinematics(m, q, pos, jac, present)
         for pattern in np.unique(present, axis=0):
             frames = np.all(present == pattern, axis=1)
             idx = np.flatnonzero(pattern)
@@ -264,6 +380,101 @@ class MusclePaths:
             gradient[frames] = g
         points = pos if present.all() else [pos[f][present[f]] for f in range(n_f)]
         return [m], length[:, None], gradient[:, None], [points]
+
+    def _wrapped_kinematics(self, m, q, pos, jac, present):
+        """As :meth:`_muscle_kinematics`, for muscle m with wraps: per pattern of present points, the path's
+        nodes (present points, then the two tangent points of each wrap on each segment it touches at some
+        frame, at the segment's first node at the frames where it does not), its straight segments and its
+        parts on surfaces."""
+        n_f, n_q = q.shape
+        length, gradient = np.empty(n_f), np.empty((n_f, n_q))
+        points = [None] * n_f
+        patterns = present[:1] if present.all() else np.unique(present, axis=0)
+        for pattern in patterns:
+            frames = np.flatnonzero(np.all(present == pattern, axis=1))
+            qf = q[frames]
+            idx = [int(k) for k in np.flatnonzero(pattern)]
+            if np.any(np.linalg.norm(np.diff(pos[frames][:, idx], axis=1), axis=2) < 1e-12):
+                raise self._coincident_points(m)
+            nodes = [_Node(pos[frames, k], jac[k] if jac[k].ndim == 2 else jac[k][frames]) for k in idx]
+            node_of = dict(zip(idx, nodes))                           # path point → node
+            pairs = []                                                 # (surface, centre, axes, T₁, T₂)
+            for bound, point_range in self._wraps[m]:
+                first, last = (0, len(pattern) - 1) if point_range is None else (point_range[0] - 1,
+                                                                                  point_range[1] - 1)
+                inside = [k for k in idx if first <= k <= last]
+                if len(inside) < 2:
+                    continue
+                start, end = nodes.index(node_of[inside[0]]), nodes.index(node_of[inside[-1]])
+                centre, axes = bound.frame(qf)
+                candidates = [i for i in range(start, end) if nodes[i].surface_after is None and
+                              bound.within_reach(nodes[i].position, nodes[i + 1].position, centre)]
+                if not candidates:
+                    continue
+                P = np.concatenate([nodes[i].position for i in candidates])
+                S = np.concatenate([nodes[i + 1].position for i in candidates])
+                rep = (len(candidates), 1)
+                seg = bound.wrap(np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), P - np.tile(centre, rep)),
+                                 np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), S - np.tile(centre, rep)))
+                usable = (seg.active & (np.linalg.norm(S - P, axis=1) > 1e-12)).reshape(len(candidates), -1)
+                use = usable & (np.cumsum(usable, axis=0) == 1)          # the first segment it touches
+                for c in reversed(range(len(candidates))):                # from the last: node numbers stay valid
+                    if not use[c].any():
+                        continue
+                    i, rows = candidates[c], slice(c * len(frames), (c + 1) * len(frames))
+                    fallback = nodes[i]
+                    ends = [_Node(np.where(use[c][:, None], centre + np.einsum("fij,fj->fi", axes, t[rows]),
+                                           fallback.position), surface=bound, local=t[rows], use=use[c],
+                                  fallback=fallback) for t in (seg.t1, seg.t2)]
+                    ends[0].surface_after = np.where(use[c], seg.surface_length[rows], 0.0)
+                    nodes[i + 1:i + 1] = ends
+                    pairs.append((bound, centre, axes, *ends))
+            if len(pairs) > 1:
+                self._settle(nodes, pairs)
+            r = np.stack([n.position for n in nodes], axis=1)           # (f, nodes, 3)
+            straight = np.array([n.surface_after is None for n in nodes[:-1]])
+            seg = np.diff(r, axis=1)
+            seg_len = np.linalg.norm(seg, axis=2) * straight
+            u = np.where(seg_len[..., None] > 1e-12, seg / np.maximum(seg_len, 1e-300)[..., None], 0.0)
+            weights = np.zeros_like(r)                                 # u_in − u_out per node
+            weights[:, 1:] += u
+            weights[:, :-1] -= u
+            for k, n in enumerate(nodes):
+                n.weight = weights[:, k]
+            for n in sorted((n for n in nodes if n.fallback is not None), key=lambda n: -n.order):
+                n.fallback.weight = n.fallback.weight + np.where(n.use[:, None], 0.0, n.weight)
+                n.weight = np.where(n.use[:, None], n.weight, 0.0)
+            length[frames] = seg_len.sum(axis=1) + sum(n.surface_after for n in nodes if n.surface_after is not None)
+            gradient[frames] = sum(n.gradient() for n in nodes)
+            if len(patterns) == 1:
+                points = r
+            else:
+                for j, f in enumerate(frames):
+                    points[f] = r[j]
+        return [m], length[:, None], gradient[:, None], [points]
+
+    @staticmethod
+    def _settle(nodes: list[_Node], pairs: list) -> None:
+        """Several wraps on one path: each wrap's tangent points recomputed, in the wraps' order, from the
+        path's nodes before and after them as they now are, until none moves by more than
+        :data:`SETTLED` (at most :data:`SETTLE_PASSES` passes). OpenSim likewise repeats its wraps (up to
+        8 passes, until the length changes by less than 0.5 mm); here the segment each wrap applies to
+        stays the one of the first pass, and a frame where a wrap no longer touches keeps its last points.
+        At the fixed point the length is stationary in every tangent point, so the gradient stays exact."""
+        for _ in range(SETTLE_PASSES):
+            moved = 0.0
+            for bound, centre, axes, n1, n2 in pairs:
+                i = nodes.index(n1)
+                P, S = nodes[i - 1].position, nodes[i + 2].position
+                seg = bound.wrap(np.einsum("fij,fi->fj", axes, P - centre), np.einsum("fij,fi->fj", axes, S - centre))
+                update = (n1.use & seg.active)[:, None]
+                for n, t in ((n1, seg.t1), (n2, seg.t2)):
+                    position = np.where(update, centre + np.einsum("fij,fj->fi", axes, t), n.position)
+                    moved = max(moved, float(np.abs(position - n.position).max()))
+                    n.position, n.local = position, np.where(update, t, n.local)
+                n1.surface_after = np.where(update[:, 0], seg.surface_length, n1.surface_after)
+            if moved <= SETTLED:
+                return
 
     def moment_arms(self, q: np.ndarray, joint: str, kin: PathKinematics | None = None) -> np.ndarray:
         """Moment arms −∂L/∂θ about ``joint`` [m], (n_frames, n_muscles)."""

@@ -1,0 +1,372 @@
+"""Shortest paths over wrapping surfaces: cylinder (helix geodesic), sphere (great circle), ellipsoid
+(shortest path in a plane, OpenSim's choice of plane).
+
+A muscle segment from a point P to a point S that meets a convex surface is replaced by the shortest
+path P → T₁ → (geodesic on the surface) → T₂ → S, the straight parts tangent to the surface at the
+tangent points T₁, T₂. Everything here is in the surface's own frame (OpenSim's conventions: the
+cylinder's axis is z, centred on the origin, of ``length`` along z; the sphere is centred on the
+origin), vectorised over frames: P and S are (n, 3) [m].
+
+Cylinder of radius R (OpenSim's WrapCylinder). With ρᵢ the distances of P and S from the axis, their
+tangent lengths in the cross-section ``aᵢ = √(ρᵢ² − R²)``, the tangent angles ``αᵢ = acos(R/ρᵢ)``, and
+θ the angle the path turns about the axis on the surface, the path unrolled onto a plane is one straight
+line: ``H = a₁ + R θ + a₂`` across, ``Δz = S_z − P_z`` along the axis, so
+
+    L = √(H² + Δz²),   T₁ at height P_z + Δz a₁/H,   T₂ at height P_z + Δz (a₁ + Rθ)/H,
+
+exact (the straight parts and the helix T₁ → T₂ have one slope). The path turns the short way round,
+or, with a ``quadrant`` (axis x or y and a sign), the way whose arc's mid-point lies on that side (the
+shorter if both do, the one further on that side if neither does). It is *active* (OpenSim's rules) when
+
+- unconstrained: the straight segment's point nearest the axis (of the infinite line, at parameter
+  t ∈ (0, 1) of P → S) is closer to the axis than R;
+- constrained: as unconstrained while P or S is on the quadrant's side, or also when P and S lie on
+  either side of the quadrant's plane and the nearest point lies on the other side; always while both
+  P and S lie on the other side;
+
+and not when both tangent points lie beyond the cylinder's ends (|z| > length/2) or when P or S is
+inside the cylinder (ρ ≤ R; OpenSim's ``insideRadius``: the straight segment is kept).
+
+Sphere of radius R (OpenSim's WrapSphere): the path lies in the plane of P, S and the centre, on a great
+circle: with γ the angle between P and S seen from the centre, ``θ = γ − α₁ − α₂`` the short way
+(``2π − γ − α₁ − α₂`` the long way, chosen when a quadrant forbids the short arc's mid-point) and
+
+    L = a₁ + R θ + a₂.
+
+Active when the short-way θ > 0 (the straight segment passes closer than R to the centre, the nearest
+point between P and S), or when a quadrant forbids the straight segment's nearest point.
+
+Ellipsoid of semi-axes ``a`` (OpenSim's WrapEllipsoid). OpenSim does not compute the geodesic: the path
+lies in a plane through P, S and a point c₁ of the surface, and in that plane it is the shortest path
+round the ellipse the plane cuts: tangent lines and the elliptic arc between them, on c₁'s side (of the two
+pairs of tangent points, the one nearer c₁, as OpenSim's tangent points are found starting from c₁). Here
+the plane is chosen as OpenSim 4.6 chooses it (``hybrid`` method): with d the unit vector of P → S and k
+its component of largest magnitude μ = |d_k|, c₁ is
+
+- (μ ≥ 0.9) the point of the ellipse in the plane x_k = 0 nearest the point of the line where x_k = 0
+  (faded toward the fan as that point nears the ends of the chord inside the ellipsoid, 30 % of it);
+- (μ ≤ 0.7073) the point of the surface nearest ``m + v̄``, m the chord's mid-point and v̄ the mean unit
+  vector from the points of the chord to their nearest surface points (the "fan", :data:`FAN_NODES`);
+- in between, the surface point nearest the blend of the two by (μ − 0.7073)/(0.9 − 0.7073);
+
+and with a quadrant, c₁'s coordinate on that axis changes sign when it lies on the other side (OpenSim
+also moves it part-way back toward the plane of symmetry, "fan weight"; not done here). Unlike OpenSim,
+which finds the tangent points iteratively and sums a polyline of 1 mm pieces over the arc, the tangent
+points here are closed-form (the polar line of P) and the arc length is integrated (Gauss–Legendre, 64
+nodes), so an ellipsoid with three equal semi-axes gives the sphere's great circle. The wrap is active when
+the straight segment cuts the ellipsoid (both intersections between P and S), as in OpenSim.
+
+Derivatives. L is a minimum over the tangent points on the surface, so (envelope theorem) its gradient
+with respect to P and S is the unit vector along the straight part: ``∂L/∂P = (P − T₁)/|P − T₁|``,
+``∂L/∂S = (S − T₂)/|S − T₂|``; for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
+points are moving points held fixed in the surface's link at their current place (their sliding on the
+surface changes L only at second order). Where the wrap is inactive the result holds the straight
+segment (``length = |S − P|``, t1 = P, t2 = S). On an ellipsoid L is a minimum only within the plane,
+which moves with P and S: the same gradient then neglects the plane's turning, an error of the order of
+1 % of the unit vector (``tests/test_wrapping.py``; 0.04 mm median in arm26's shoulder moment arms).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+QUADRANT_SIDES = {"all": None, "x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0),
+             "-z": (2, -1.0)}
+"""OpenSim's ``quadrant`` values: the side (axis index, sign) the path must pass, None for any side."""
+
+
+@dataclass(frozen=True)
+class WrappedSegment:
+    """One segment P → S over a surface, per frame (surface frame).
+
+    Attributes:
+        active: (n,) whether the path touches the surface.
+        length: (n,) |P T₁| + surface path + |T₂ S| where active, |P S| elsewhere [m].
+        surface_length: (n,) the part on the surface [m] (0 where inactive).
+        t1, t2: (n, 3) tangent points [m] (P and S where inactive).
+        d_first, d_last: (n, 3) ∂L/∂P and ∂L/∂S [m/m].
+    """
+
+    active: np.ndarray
+    length: np.ndarray
+    surface_length: np.ndarray
+    t1: np.ndarray
+    t2: np.ndarray
+    d_first: np.ndarray
+    d_last: np.ndarray
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """v / |v| along the last axis (0 where v = 0)."""
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(norm > 0, norm, 1.0)
+
+
+def _segment(P, S, active, t1, t2, surface_length) -> WrappedSegment:
+    """The result from the tangent points where ``active``; the straight segment elsewhere."""
+    t1 = np.where(active[:, None], t1, S)
+    t2 = np.where(active[:, None], t2, P)
+    surface_length = np.where(active, surface_length, 0.0)
+    first = P - t1
+    last = S - t2
+    n_first = np.linalg.norm(first, axis=1)
+    straight = np.linalg.norm(S - P, axis=1)
+    length = np.where(active, n_first + surface_length + np.linalg.norm(last, axis=1), straight)
+    d_first = _unit(first)
+    d_last = np.where(active[:, None], _unit(last), -d_first)
+    return WrappedSegment(active, length, surface_length, np.where(active[:, None], t1, P),
+                          np.where(active[:, None], t2, S), d_first, d_last)
+
+
+def _nearest_on_line(P, S, axis_mask):
+    """Parameter t of the point of the line P + t(S − P) nearest the axis (``axis_mask`` zeroes the axis
+    component: the cylinder) or the origin (all components: the sphere), and that point."""
+    p, d = P * axis_mask, (S - P) * axis_mask
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    t = -(p * d).sum(axis=1) / dd
+    return t, P + t[:, None] * (S - P)
+
+
+def _activity(P, S, near, t, radius, axis_mask, quadrant):
+    """OpenSim's rule for a wrap to apply (module docstring)."""
+    nearest = near * axis_mask
+    hits = ((nearest * nearest).sum(axis=1) < radius * radius) & (t > 0.0) & (t < 1.0)
+    if quadrant is None:
+        return hits
+    axis, sign = quadrant
+    p_side, s_side = np.sign(P[:, axis]) == sign, np.sign(S[:, axis]) == sign
+    across = (np.sign(P[:, axis]) != np.sign(S[:, axis])) & (np.sign(near[:, axis]) != sign)
+    return np.where(p_side | s_side, hits | across, True)
+
+
+def wrap_cylinder(P: np.ndarray, S: np.ndarray, radius: float, length: float,
+                  quadrant: tuple[int, float] | None = None) -> WrappedSegment:
+    """The shortest path P → S over the cylinder of ``radius`` [m] and ``length`` [m] along z (module
+    docstring); P, S (n, 3) [m] in the cylinder's frame."""
+    P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
+    R = float(radius)
+    rho1, rho2 = np.hypot(P[:, 0], P[:, 1]), np.hypot(S[:, 0], S[:, 1])
+    outside = (rho1 > R) & (rho2 > R)
+    rho1, rho2 = np.where(outside, rho1, 2 * R), np.where(outside, rho2, 2 * R)
+    a1, a2 = np.sqrt(rho1**2 - R**2), np.sqrt(rho2**2 - R**2)
+    al1, al2 = np.arccos(R / rho1), np.arccos(R / rho2)
+    phi1, phi2 = np.arctan2(P[:, 1], P[:, 0]), np.arctan2(S[:, 1], S[:, 0])
+    ccw = np.mod(phi2 - phi1, 2 * np.pi)                       # the angle from P to S turning positively
+    turn = {1.0: ccw - al1 - al2, -1.0: 2 * np.pi - ccw - al1 - al2}
+    if quadrant is None or quadrant[0] == 2:
+        sense = np.where(turn[1.0] <= turn[-1.0], 1.0, -1.0)
+    else:
+        axis, sign = quadrant
+        trig = np.cos if axis == 0 else np.sin
+        side = {s: sign * trig(phi1 + s * (al1 + np.mod(turn[s], 2 * np.pi) / 2)) for s in (1.0, -1.0)}
+        shorter = np.where(np.mod(turn[1.0], 2 * np.pi) <= np.mod(turn[-1.0], 2 * np.pi), 1.0, -1.0)
+        either = np.where(side[1.0] >= side[-1.0], 1.0, -1.0)
+        sense = np.where((side[1.0] > 0) & (side[-1.0] > 0), shorter, either)
+    theta = np.mod(np.where(sense > 0, turn[1.0], turn[-1.0]), 2 * np.pi)
+    H = a1 + R * theta + a2
+    dz = S[:, 2] - P[:, 2]
+    b1, b2 = phi1 + sense * al1, phi1 + sense * (al1 + theta)
+    z1, z2 = P[:, 2] + dz * a1 / H, P[:, 2] + dz * (a1 + R * theta) / H
+    t1 = np.stack([R * np.cos(b1), R * np.sin(b1), z1], axis=1)
+    t2 = np.stack([R * np.cos(b2), R * np.sin(b2), z2], axis=1)
+    mask = np.array([1.0, 1.0, 0.0])
+    t, near = _nearest_on_line(P, S, mask)
+    half = 0.5 * float(length)
+    within = (np.abs(z1) <= half) | (np.abs(z2) <= half)
+    active = outside & within & _activity(P, S, near, t, R, mask, quadrant)
+    return _segment(P, S, active, t1, t2, np.hypot(R * theta, dz * R * theta / H))
+
+
+def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
+                quadrant: tuple[int, float] | None = None) -> WrappedSegment:
+    """The shortest path P → S over the sphere of ``radius`` [m] at the origin (a great circle; module
+    docstring); P, S (n, 3) [m] in the sphere's frame."""
+    P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
+    R = float(radius)
+    rho1, rho2 = np.linalg.norm(P, axis=1), np.linalg.norm(S, axis=1)
+    outside = (rho1 > R) & (rho2 > R)
+    rho1, rho2 = np.where(outside, rho1, 2 * R), np.where(outside, rho2, 2 * R)
+    al1, al2 = np.arccos(R / rho1), np.arccos(R / rho2)
+    normal = np.cross(P, S)
+    sin_g = np.linalg.norm(normal, axis=1)
+    gamma = np.arctan2(sin_g, (P * S).sum(axis=1))
+    planar = sin_g > 1e-14 * rho1 * rho2
+    e1 = P / rho1[:, None]
+    e2 = np.cross(np.where(planar[:, None], normal, [[0.0, 0.0, 1.0]]) / np.where(planar, sin_g, 1.0)[:, None], e1)
+    short = gamma - al1 - al2
+    sense = np.ones_like(gamma)
+    if quadrant is not None:
+        axis, sign = quadrant
+        mid = al1 + short / 2
+        forbidden = sign * (np.cos(mid) * e1[:, axis] + np.sin(mid) * e2[:, axis]) < 0.0
+        sense = np.where(forbidden, -1.0, 1.0)
+    theta = np.where(sense > 0, short, 2 * np.pi - gamma - al1 - al2)
+    b1, b2 = sense * al1, sense * (al1 + theta)
+    t1 = R * (np.cos(b1)[:, None] * e1 + np.sin(b1)[:, None] * e2)
+    t2 = R * (np.cos(b2)[:, None] * e1 + np.sin(b2)[:, None] * e2)
+    t, near = _nearest_on_line(P, S, np.ones(3))
+    active = outside & planar & _activity(P, S, near, t, R, np.ones(3), quadrant) & (theta > 0.0)
+    return _segment(P, S, active, t1, t2, R * theta)
+
+
+FAN_NODES = 24
+"""The fan's mean unit vector over the chord: Gauss–Legendre nodes (OpenSim sums 298 evenly spaced samples,
+i/300, i = 1 … 298: the same mean to O(1/300), at a twelfth of the cost)."""
+
+FAN_BLEND = (0.7073, 0.9)
+"""|d_k| below which c₁ comes from the fan alone, above which from the axis plane alone (OpenSim's)."""
+
+AXIS_PLANE_FADE = 0.3
+"""The share of the chord at either end over which the axis-plane c₁ fades into the fan (OpenSim's)."""
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
+_FAN_NODES = 0.5 * (1 + np.polynomial.legendre.leggauss(FAN_NODES)[0])
+
+
+def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """The points (…, d) of the ellipsoid (or ellipse, d = 2) Σ (x_i/a_i)² = 1 nearest the points u (…, d).
+
+    x_i = a_i² u_i/(t + a_i²) with t the root of F(t) = Σ a_i² u_i²/(t + a_i²)² = 1 in (−min a_i², ∞), where
+    F decreases: Newton's method on F^(−1/2) = 1 (nearly linear near the pole, where F is not) from
+    t₀ = −a_min² + a_min |u_min| (left of the root), each point until its step is below 1e-15 of a_min²,
+    kept within the interval. A point inside on the plane u_min = 0 with no root there (t = −a_min²) has
+    two nearest points, x_min = ±a_min √(1 − Σ_{j≠min} (x_j/a_j)²): the + one is returned."""
+    shape = u.shape
+    u = u.reshape(-1, shape[-1])
+    a2 = a * a
+    k = int(np.argmin(a))
+    pole = -a2[k]
+    t = pole + a[k] * np.maximum(np.abs(u[:, k]), 1e-12 * a[k])
+    todo = np.arange(len(u))
+    for _ in range(100):
+        uu, tt = u[todo], t[todo]
+        terms = a2 * uu**2 / (tt[:, None] + a2) ** 2
+        F = terms.sum(axis=1)
+        dF = -2.0 * (terms / (tt[:, None] + a2)).sum(axis=1)
+        phi, dphi = F ** -0.5 - 1.0, -0.5 * F ** -1.5 * dF
+        new = tt - phi / np.where(dphi > 0, dphi, np.inf)
+        new = np.where(new > pole, new, 0.5 * (tt + pole))
+        t[todo] = new
+        todo = todo[np.abs(new - tt) > 1e-15 * a2[k]]
+        if not len(todo):
+            break
+    x = a2 * u / (t[:, None] + a2)
+    off = np.abs(((x / a) ** 2).sum(axis=-1) - 1.0) > 1e-9
+    if off.any():                                              # the degenerate case: t = −a_min²
+        others = [j for j in range(len(a)) if j != k]
+        rows = np.zeros((int(off.sum()), len(a)))
+        gap = a2[others] - a2[k]                               # 0 along another shortest axis: any point
+        rows[:, others] = np.divide(a2[others] * u[off][:, others], gap, out=np.zeros((len(rows), len(others))),
+                                    where=gap > 0)
+        rows[:, k] = a[k] * np.sqrt(np.maximum(0.0, 1.0 - ((rows[:, others] / a[others]) ** 2).sum(axis=-1)))
+        x[off] = rows
+    return x.reshape(shape)
+
+
+def _plane_point(P, S, a, quadrant):
+    """c₁ (n, 3): the surface point that fixes the plane of an ellipsoid wrap (module docstring), from the
+    chord's ends r₁, r₂ and P → S."""
+    d = S - P
+    A = ((d / a) ** 2).sum(axis=1)
+    B = 2 * ((d / a) * (P / a)).sum(axis=1)
+    C = ((P / a) ** 2).sum(axis=1) - 1.0
+    root = np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))
+    r1 = P + ((-B - root) / (2 * A))[:, None] * d
+    r2 = P + ((-B + root) / (2 * A))[:, None] * d
+    chord = r2 - r1
+    mu = np.abs(d) / np.linalg.norm(d, axis=1, keepdims=True)
+    k = np.argmax(mu, axis=1)
+    rows = np.arange(len(P))
+    t = -r1[rows, k] / np.where(chord[rows, k] == 0, 1e-300, chord[rows, k])
+    sv = r1 + t[:, None] * chord
+    fade = np.clip(np.minimum(t, 1 - t) / AXIS_PLANE_FADE, 0.0, 1.0)
+    mu_k = mu[rows, k]
+    mu_k = np.where(mu_k > FAN_BLEND[0], FAN_BLEND[0] + fade * (mu_k - FAN_BLEND[0]), mu_k)
+    axis_plane = np.empty_like(P)
+    for axis in range(3):
+        rest = [i for i in range(3) if i != axis]
+        on = k == axis
+        axis_plane[on, axis] = sv[on, axis]
+        axis_plane[np.ix_(on, rest)] = nearest_on_ellipsoid(sv[np.ix_(on, rest)], a[rest])
+    points = r1[:, None] + _FAN_NODES[None, :, None] * chord[:, None]
+    weights = np.polynomial.legendre.leggauss(FAN_NODES)[1]
+    blades = (_unit(nearest_on_ellipsoid(points, a) - points) * weights[None, :, None]).sum(axis=1)
+    fan = nearest_on_ellipsoid(0.5 * (r1 + r2) + _unit(blades), a)
+    w = np.clip((mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 0.0, 1.0)[:, None]
+    c1 = np.where(w >= 1.0, axis_plane, nearest_on_ellipsoid(w * axis_plane + (1 - w) * fan, a))
+    c1 = np.where(w <= 0.0, fan, c1)
+    if quadrant is not None:
+        axis, sign = quadrant
+        c1[:, axis] = np.where(np.sign(c1[:, axis]) != sign, -c1[:, axis], c1[:, axis])
+    return c1
+
+
+def _arc_length(A1, A2, start, span):
+    """Length of the ellipse (A1 cos τ, A2 sin τ) from τ = start over ``span`` [rad] (either sign)."""
+    tau = start[:, None] + 0.5 * span[:, None] * (1 + _GL_NODES[None])
+    speed = np.hypot(A1[:, None] * np.sin(tau), A2[:, None] * np.cos(tau))
+    return 0.5 * np.abs(span) * (speed * _GL_WEIGHTS).sum(axis=1)
+
+
+def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int, float] | None = None
+                   ) -> WrappedSegment:
+    """The shortest path P → S over the ellipsoid of semi-axes ``dimensions`` [m] at the origin within
+    OpenSim's plane (module docstring); P, S (n, 3) [m] in the ellipsoid's frame."""
+    P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
+    a = np.asarray(dimensions, float)
+    n = len(P)
+    d = S - P
+    A = ((d / a) ** 2).sum(axis=1)
+    A = np.where(A > 0, A, np.inf)                                          # P = S: no wrap
+    B = 2 * ((d / a) * (P / a)).sum(axis=1)
+    C = ((P / a) ** 2).sum(axis=1) - 1.0
+    disc = B * B - 4 * A * C
+    root = np.sqrt(np.maximum(disc, 0.0))
+    l1, l2 = (-B - root) / (2 * A), (-B + root) / (2 * A)
+    outside = (C > 0) & (((S / a) ** 2).sum(axis=1) > 1.0)
+    active = outside & (disc > 0) & (l1 > 0) & (l1 < 1) & (l2 > 0) & (l2 < 1)
+    t1, t2, surface = S.copy(), P.copy(), np.zeros(n)
+    if active.any():
+        f = np.flatnonzero(active)
+        p, s_ = P[f], S[f]
+        c1 = _plane_point(p, s_, a, quadrant)
+        normal = _unit(np.cross(s_ - p, c1 - p))
+        e1 = _unit(c1 - p - ((c1 - p) * normal).sum(axis=1, keepdims=True) * normal)
+        e2 = np.cross(normal, e1)
+        E = np.stack([e1, e2], axis=2)                                       # (m, 3, 2)
+        D = 1.0 / (a * a)
+        M = np.einsum("fia,i,fib->fab", E, D, E)
+        g = np.einsum("fia,i,fi->fa", E, D, c1)
+        centre = -np.linalg.solve(M, g[..., None])[..., 0]
+        k = (g * -centre).sum(axis=1)                                        # gᵀ M⁻¹ g (c₁ on the surface)
+        lam, V = np.linalg.eigh(M)
+        A1, A2 = np.sqrt(k / lam[:, 0]), np.sqrt(k / lam[:, 1])
+        frame = np.einsum("fia,fab->fib", E, V)                             # in-plane axes of the ellipse
+        origin = c1 + np.einsum("fia,fa->fi", E, centre)                     # the ellipse's centre
+
+        def coords(x):
+            """The point x of the plane in the ellipse's unit-circle coordinates (x/A1, y/A2)."""
+            xi = np.einsum("fib,fi->fb", frame, x - origin)
+            return xi[:, 0] / A1, xi[:, 1] / A2
+
+        def point(tau):
+            return origin + frame[:, :, 0] * (A1 * np.cos(tau))[:, None] + frame[:, :, 1] * (A2 * np.sin(tau))[:, None]
+
+        (u1, v1), (u2, v2) = coords(p), coords(s_)
+        options = []
+        for sense in (1.0, -1.0):
+            # the tangent points from P and S: where their polar lines cut the ellipse
+            b1 = np.arctan2(v1, u1) + sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u1, v1)))
+            b2 = np.arctan2(v2, u2) - sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u2, v2)))
+            span = sense * np.mod(sense * (b2 - b1), 2 * np.pi)
+            arc = _arc_length(A1, A2, b1, span)
+            near = np.linalg.norm(point(b1) - c1, axis=1) + np.linalg.norm(point(b2) - c1, axis=1)
+            options.append((b1, b2, arc, near))
+        (b1p, b2p, arcp, nearp), (b1m, b2m, arcm, nearm) = options
+        plus = nearp <= nearm
+        t1[f] = point(np.where(plus, b1p, b1m))
+        t2[f] = point(np.where(plus, b2p, b2m))
+        surface[f] = np.where(plus, arcp, arcm)
+    return _segment(P, S, active, t1, t2, surface)

@@ -1,0 +1,113 @@
+"""import-osim with wrap objects: arm26's cylinders and ellipsoids imported as surfaces of the muscle set,
+the written files against OpenSim 4.6 (arm26_paths.csv, and OpenSim itself over the shoulder's range), and
+the wrap objects it refuses."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from pipeline.io.osim.command import import_files
+from pipeline.io.osim.limb import import_limb
+from pipeline.io.osim.reader import read_osim
+from pipeline.io.tables import read_table
+from pipeline.multibody.natural_coordinates import load_model
+from pipeline.musculoskeletal.muscle_set import load_muscle_set
+from pipeline.musculoskeletal.paths import MusclePaths
+from tests.conftest import OPENSIM_EXPECTED, ROBOTS
+
+ARM = ROBOTS / "arm26" / "arm26.osim"
+BODIES = ["base", "r_humerus", "r_ulna_radius_hand"]
+MUSCLES = ["TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA"]
+
+
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("arm26_wrapped") / "arm26"
+    import_files(ARM, BODIES, MUSCLES, out)
+    return out
+
+
+def test_wrap_objects_become_surfaces_of_the_muscle_set(imported):
+    muscles = load_muscle_set(imported / "muscles.toml")
+    assert [(s.name, s.kind) for s in muscles.surfaces] == [("TRI", "cylinder"), ("TRIlonghh", "ellipsoid"),
+                                                            ("TRIlongglen", "cylinder"), ("BIClonghh", "ellipsoid")]
+    tri, hh = muscles.surfaces[:2]
+    assert (hh.dimensions, hh.quadrant, hh.link) == ((0.035, 0.02, 0.02), "z", "r_humerus")
+    assert [w.surface for w in muscles["TRIlong"].wraps] == ["TRI", "TRIlonghh", "TRIlongglen"]
+    assert muscles["BIClong"].wraps[0].range == (2, 3)
+    assert (tri.name, tri.kind, tri.link, tri.quadrant) == ("TRI", "cylinder", "r_humerus", "all")
+    assert tri.xyz == (0.0028, -0.2919, -0.0069) and (tri.radius, tri.length) == (0.016, 0.05)
+    assert tri.rotation == (-0.14015, -0.0062831900000000001, 0.15498500000000001)
+    assert [w.surface for w in muscles["BRA"].wraps] == ["TRI"] and muscles["BRA"].wraps[0].range is None
+    assert muscles["BICshort"].wraps == ()
+
+
+def test_imported_wrapped_paths_match_opensim(imported):
+    """Lengths within 0.1 mm and elbow moment arms within 0.5 mm of OpenSim 4.6 over 0–130°."""
+    model = load_model(imported / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml"))
+    ref = read_table(OPENSIM_EXPECTED / "arm26_paths.csv")
+    q = np.stack([model.q_from_joint_angles({"r_shoulder_elev": s, "r_elbow_flex": e})
+                  for s, e in zip(ref["r_shoulder_elev_rad"], ref["r_elbow_flex_rad"])])
+    kin = paths.kinematics(q)
+    arms = paths.moment_arms(q, "r_elbow_flex", kin)
+    for m, name in enumerate(paths.names):
+        assert np.max(np.abs(kin.length[:, m] - ref[f"{name}_length"])) < 1e-4, name
+        assert np.max(np.abs(arms[:, m] - ref[f"{name}_moment_arm_r_elbow_flex"])) < 5e-4, name
+
+
+def edited_arm26(folder, edit):
+    """arm26.osim with ``edit`` applied to its XML tree, written into ``folder``: the imported limb's reader."""
+    tree = ET.parse(ARM)
+    edit(tree.getroot())
+    tree.write(folder / "arm26.osim")
+    return read_osim(folder / "arm26.osim")
+
+
+def test_path_wrap_range_is_renumbered_on_the_imported_points(tmp_path):
+    """The TRI wraps' range set to [1, 2]: the first segment of TRIlat's five points, BRA's whole two-point path."""
+    def first_segment(root):
+        for w in root.iter("PathWrap"):
+            if w.findtext("wrap_object") == "TRI":
+                w.find("range").text = "1 2"
+
+    limb = import_limb(edited_arm26(tmp_path, first_segment), BODIES, ["TRIlat", "BRA"])
+    assert limb.muscle_set["TRIlat"].wraps[0].range == (1, 2)
+    assert limb.muscle_set["BRA"].wraps[0].range is None
+
+
+def test_inactive_wrap_object_is_left_out_with_a_note(tmp_path):
+    def inactive(root):
+        next(el for el in root.iter("WrapCylinder") if el.get("name") == "TRI").find("active").text = "false"
+
+    limb = import_limb(edited_arm26(tmp_path, inactive), BODIES, ["BRA"])
+    assert limb.muscle_set["BRA"].wraps == () and limb.muscle_set.surfaces == ()
+    assert "BRA: wrap over TRI left out (inactive in the model)" in limb.notes
+
+
+def test_shoulder_ellipsoid_matches_opensim_over_the_shoulder_range(imported):
+    """BIClong over its humeral-head ellipsoid (quadrant −y), shoulder −85…180°, elbow 0–130°, against OpenSim
+    4.6 run here: length within 0.1 mm, shoulder and elbow moment arms within 0.5 mm."""
+    osim = pytest.importorskip("opensim")
+    om = osim.Model(str(ARM))
+    state = om.initSystem()
+    coordinates = [om.getCoordinateSet().get(c) for c in ("r_shoulder_elev", "r_elbow_flex")]
+    grid = np.radians([(s, e) for s in range(-85, 181, 5) for e in (0, 65, 130)])
+    path = om.getMuscles().get("BIClong").getGeometryPath()
+    expected = []
+    for values in grid:
+        for c, v in zip(coordinates, values):
+            c.setValue(state, v)
+        om.realizePosition(state)
+        expected.append([path.getLength(state)] + [path.computeMomentArm(state, c) for c in coordinates])
+    expected = np.array(expected)
+    model = load_model(imported / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset(["BIClong"]))
+    q = model.q_from_joint_angles({"r_shoulder_elev": grid[:, 0], "r_elbow_flex": grid[:, 1]})
+    kin = paths.kinematics(q)
+    assert np.max(np.abs(kin.length[:, 0] - expected[:, 0])) < 1e-4
+    for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
+        assert np.max(np.abs(paths.moment_arms(q, joint, kin)[:, 0] - expected[:, 1 + k])) < 5e-4, joint
