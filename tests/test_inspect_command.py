@@ -223,3 +223,8 @@ def test_the_notebooks_sliders_span_each_joints_range_and_move_the_limb(monkeypa
     q = limb.model.q_from_joint_angles({"shoulder": math.radians(45), "elbow": math.radians(20)})
     np.testing.assert_allclose(_matrices(view.window, "/meshcat/natmus/bodies/forearm")[-1],
                                limb.model.link_transform(q, "forearm"), atol=1e-12)
+
+
+def test_a_folder_with_several_urdfs_takes_the_one_named_after_it():
+    assert sorted(p.name for p in (ROBOTS / "arm26").glob("*.urdf")) == ["arm26.urdf", "arm26_shoulder_welded.urdf"]
+    assert load_limb(ROBOTS / "arm26").urdf.name == "arm26.urdf"

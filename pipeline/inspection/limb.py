@@ -1,7 +1,8 @@
 """The limb ``inspect`` looks at: a URDF and its muscle set, and the joint angles it is asked for.
 
 A limb folder (``robots/<limb>/``) holds one ``*.urdf`` and, beside it, ``muscles.toml``;
-``--urdf`` and ``--muscles`` name other files (a folder with several URDFs, a second muscle set).
+``--urdf`` and ``--muscles`` name other files (a folder with several URDFs, none of them named after the
+folder, or a second muscle set).
 A URDF without a muscle set is a limb too: the first step of authoring one.
 
 Angles are given in degrees (``elbow=90``) and must lie within the joint's URDF ``<limit>``
@@ -56,6 +57,9 @@ def _folder_urdf(folder: Path) -> Path:
         raise InputError(what, file=folder, item="LIMB",
                          fix="give the folder that holds the URDF and muscles.toml, or --urdf FILE")
     urdfs = sorted(folder.glob("*.urdf"))
+    named = folder / f"{folder.resolve().name}.urdf"
+    if len(urdfs) > 1 and named in urdfs:      # robots/arm26: arm26.urdf beside a variant of it
+        return named
     if len(urdfs) != 1:
         names = ", ".join(p.name for p in urdfs)
         found = f"holds {len(urdfs)} URDF files ({names})" if urdfs else "holds no .urdf file"
@@ -65,7 +69,8 @@ def _folder_urdf(folder: Path) -> Path:
 
 def load_limb(folder: str | Path | None = None, urdf: str | Path | None = None,
               muscles: str | Path | None = None) -> Limb:
-    """The limb of ``folder`` (its one URDF and its ``muscles.toml`` if it has one), or of the files
+    """The limb of ``folder`` (its one URDF, or the one named after the folder, and its ``muscles.toml``
+    if it has one), or of the files
     ``urdf`` and ``muscles``, which replace the folder's; every problem is an :class:`InputError`."""
     folder = None if folder is None else Path(folder)
     if urdf is None:
