@@ -61,6 +61,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study", type=Path, metavar="STUDY.toml")
     p.set_defaults(handler=_call("pipeline.studies", "run_command"))
 
+    p = sub.add_parser("sweep", parents=[common], help="run the variants of a study on Dask into one table",
+                       description="Run the variants SWEEP.toml makes of a study (grids, seeded samples, scale "
+                                   "factors, cases; docs/sweeps.md) on a Dask cluster, into DIR: one row per "
+                                   "variant in variants.parquet and variants.csv, a summary and a figure. Run "
+                                   "again into the same DIR, it runs only the variants not done yet.")
+    p.add_argument("sweep", type=Path, metavar="SWEEP.toml")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="the sweep's folder")
+    p.add_argument("--overwrite", action="store_true",
+                   help="start again: replace DIR if natmus wrote it, even if it holds this sweep's results")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core this process may use)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="use the running Dask cluster at ADDRESS (tcp://host:8786) instead of a local one")
+    p.add_argument("--folders", action="store_true",
+                   help="also write each variant's results folder, as 'run' writes it, into DIR/variants/<variant>")
+    p.set_defaults(handler=_call("pipeline.sweeps.command", "sweep_command"), handles_interrupts=True)
+
     p = sub.add_parser("compare", parents=[common, results_folder], help="draw a muscle of two results folders against each other",
                        description="Draw each MUSCLE's total force and activation in two finished runs over "
                                    "their common frames, DIR_A solid, DIR_B dashed, into DIR/compare_<muscle>.png "

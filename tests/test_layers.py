@@ -17,10 +17,11 @@ ALLOWED = {
     "analyses": {"errors", "progress", "multibody", "musculoskeletal", "optimization"},
     "io": {"errors", "progress", "multibody", "musculoskeletal"},
     "studies": {"errors", "progress", "multibody", "musculoskeletal", "optimization", "analyses", "io"},
+    "sweeps": {"errors", "progress", "multibody", "musculoskeletal", "optimization", "analyses", "io", "studies"},
     "viewer": {"errors", "progress", "multibody", "io"},
     "notebook": {"errors", "progress", "multibody", "musculoskeletal", "optimization", "analyses", "io",
-                 "studies", "viewer"},
-    "cli": {"errors", "progress", "io", "studies", "viewer"},
+                 "studies", "sweeps", "viewer"},
+    "cli": {"errors", "progress", "io", "studies", "sweeps", "viewer"},
     "__main__": {"cli"},
     "__init__": set(),
 }

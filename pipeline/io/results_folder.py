@@ -89,10 +89,10 @@ def _first_existing_ancestor(path: Path) -> Path | None:
     return next((a for a in path.parents if a.exists() or a.is_symlink()), None)
 
 
-def check_output_folder(out: str | Path, overwrite: bool = False, inputs=()) -> None:
-    """Refuse, with an :class:`InputError` naming ``out`` and the fix, an output folder whose writing
-    could lose anything (see the module docstring). ``inputs``: the files and folders the command
-    reads; ``out`` may not hold any of them."""
+def check_output_place(out: str | Path, inputs=()) -> None:
+    """Refuse, with an :class:`InputError` naming ``out`` and the fix, an output folder that is a file, lies
+    under a file, is or holds the working directory, or holds one of ``inputs`` (the files and folders the
+    command reads), whatever it holds."""
     out = Path(out)
     where = out.resolve()
     if (out.exists() or out.is_symlink()) and not out.is_dir():
@@ -111,6 +111,14 @@ def check_output_folder(out: str | Path, overwrite: bool = False, inputs=()) -> 
     if ancestor is not None and not ancestor.is_dir():
         raise InputError(f"{ancestor} is a file, not a folder", file=out, item="--out",
                          fix="give an --out whose parent folders are folders")
+
+
+def check_output_folder(out: str | Path, overwrite: bool = False, inputs=()) -> None:
+    """Refuse, with an :class:`InputError` naming ``out`` and the fix, an output folder whose writing
+    could lose anything (see the module docstring). ``inputs``: the files and folders the command
+    reads; ``out`` may not hold any of them."""
+    out = Path(out)
+    check_output_place(out, inputs)
     if not out.is_dir() or not any(out.iterdir()):
         return
     if not overwrite:
@@ -225,8 +233,11 @@ def _put_in_place(tmp: Path, target: Path) -> None:
         shutil.rmtree(trash, ignore_errors=True)
 
 
-def _write_marker(folder: Path, command: str) -> None:
-    doc = {"format": _MARKER_FORMAT, "natmus": __version__, "command": command, "files": _files(folder)}
+def write_marker(folder: Path, command: str, files: list[str] | None = None, **extra) -> None:
+    """Write the :data:`RESULTS_MARKER` of ``folder``: ``files`` (relative paths; default every file
+    under it) and the ``extra`` keys besides the format, the natmus version and the command."""
+    doc = {"format": _MARKER_FORMAT, "natmus": __version__, "command": command,
+           "files": _files(folder) if files is None else files, **extra}
     Path(folder, RESULTS_MARKER).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
 
 
@@ -253,7 +264,7 @@ def output_folder(out: str | Path, overwrite: bool = False, inputs=(), command: 
             raise _write_error(out, exc) from None
         try:
             yield tmp
-            _write_marker(tmp, command)
+            write_marker(tmp, command)
             check_output_folder(out, overwrite, inputs)       # the place may have changed during the run
             _put_in_place(tmp, target)
         except BaseException as exc:

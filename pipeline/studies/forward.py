@@ -117,7 +117,7 @@ def build(study: ForwardSettings) -> ForwardSetup:
     if model.floating_joint is not None:
         raise study.error("urdf", "forward studies need a fixed base",
                           fix="use a URDF whose root link is ground (no floating joint)")
-    muscle_set = load_muscle_set(study.muscles)
+    muscle_set = load_muscle_set(study.muscles) if study.muscle_set is None else study.muscle_set
     if muscle_set.model != "thesis":     # forward dynamics has the thesis's muscle model only
         raise study.error("muscles", f"the muscle set's model is '{muscle_set.model}'; forward studies use the "
                           "thesis's muscle model", fix='use a muscle set with model = "thesis"')

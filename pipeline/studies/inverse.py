@@ -271,11 +271,12 @@ def _muscle_groups(study: InverseSettings, muscle_set: MuscleSet | None) -> dict
     return groups
 
 
-def _muscle_set(study: InverseSettings) -> MuscleSet | None:
-    """The study's muscle set, with ``[optimization] minimum_activation`` as every muscle's a_min if given."""
+def study_muscle_set(study: InverseSettings) -> MuscleSet | None:
+    """The study's muscle set (its ``muscle_set``, else its file), with ``[optimization] minimum_activation``
+    as every muscle's a_min if given."""
     if study.muscles is None:
         return None
-    muscle_set = load_muscle_set(study.muscles)
+    muscle_set = load_muscle_set(study.muscles) if study.muscle_set is None else study.muscle_set
     floor = study.optimization.minimum_activation
     if floor is None:
         return muscle_set
@@ -293,7 +294,7 @@ def build(study: InverseSettings) -> InverseSetup:
     hold a joint), so every driver takes its joint's generalized force."""
     model = load_model(study.urdf)
     check_meshes(model)
-    muscle_set = _muscle_set(study)
+    muscle_set = study_muscle_set(study)
     paths = MusclePaths(model, muscle_set) if muscle_set else None
     measured = _measured_motion(study)
     times = frame_times(study, measured, bytes_per_frame=frame_bytes(model.n_q, len(muscle_set or ())))
@@ -314,10 +315,15 @@ def build(study: InverseSettings) -> InverseSetup:
                         _muscle_groups(study, muscle_set), pose_coordinates)
 
 
-def solve(setup: InverseSetup) -> InverseRun:
-    """Kinematics, path kinematics and every frame's inverse dynamics with muscles (no files written)."""
-    kin = solve_kinematics(setup.cs, setup.motion)
-    pk = setup.paths.kinematics(kin.q, kin.qd) if setup.paths else None
+def solve(setup: InverseSetup, kinematics: KinematicsResult | None = None,
+          path_kinematics: PathKinematics | None = None) -> InverseRun:
+    """Kinematics, path kinematics and every frame's inverse dynamics with muscles (no files written).
+    ``kinematics`` and ``path_kinematics``: those of this set-up's motion and muscle paths, if computed
+    already (a sweep's variants that differ only in muscle parameters share them)."""
+    kin = solve_kinematics(setup.cs, setup.motion) if kinematics is None else kinematics
+    pk = path_kinematics
+    if pk is None and setup.paths:
+        pk = setup.paths.kinematics(kin.q, kin.qd)
     if pk is not None:
         check_fiber_lengths(setup.muscle_set, pk.length, kin.time)
     res = muscle_inverse_dynamics(setup.cs, kin, setup.loads, setup.paths, setup.options, path_kinematics=pk)
@@ -431,9 +437,14 @@ def coordinate_forces(run: InverseRun, arms: dict[str, np.ndarray] | None = None
 def run(study: InverseSettings, out: Path) -> dict:
     """Set up, solve and write the results of an inverse study into the folder ``out``; the summary."""
     started = clock.perf_counter()
-    setup = build(study)
-    solved = solve(setup)
+    return write_results(study, solve(build(study)), out, started)
+
+
+def write_results(study: InverseSettings, solved: InverseRun, out: Path, started: float) -> dict:
+    """Write the tables, figures, scene and summary of a solved inverse study into the folder ``out``;
+    the summary. ``started``: the ``time.perf_counter()`` at which its set-up began."""
     solve_time = clock.perf_counter() - started
+    setup = solved.setup
     kin, res, model, loads, options = solved.kinematics, solved.result, setup.model, setup.loads, setup.options
     n, names = res.n_solved, setup.names
     contact = contact_spans(kin.time[:n], loads)

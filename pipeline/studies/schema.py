@@ -337,9 +337,17 @@ def reference(analyses: dict[str, type], preamble: str) -> str:
     lines = [preamble.rstrip(), ""]
     for name, cls in analyses.items():
         lines += [f'## `analysis = "{name}"`', "", _prose(cls.__doc__), ""]
-        for heading, table in tables_of(cls):
-            lines += [f"### `{heading}`", "", _prose(table.__doc__), ""] if heading else ["### top level", ""]
-            lines += ["| key | type | unit | default | allowed | meaning |", "|---|---|---|---|---|---|"]
-            lines += [_row(k) for k in keys_of(table)]
-            lines.append("")
+        lines += key_tables(cls)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def key_tables(cls: type) -> list[str]:
+    """Markdown lines: one table of keys (key, type, unit, default, allowed values, meaning) for ``cls``
+    and one for every table below it (:func:`tables_of`), each under a ``###`` heading."""
+    lines = []
+    for heading, table in tables_of(cls):
+        lines += [f"### `{heading}`", "", _prose(table.__doc__), ""] if heading else ["### top level", ""]
+        lines += ["| key | type | unit | default | allowed | meaning |", "|---|---|---|---|---|---|"]
+        lines += [_row(k) for k in keys_of(table)]
+        lines.append("")
+    return lines

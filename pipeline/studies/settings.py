@@ -21,7 +21,7 @@ from pipeline.errors import InputError, check_name
 from pipeline.multibody.forward_dynamics import IntegratorSettings
 from pipeline.musculoskeletal.activation_sources import INTERPOLATIONS
 from pipeline.musculoskeletal.fibers import SEMANTICS
-from pipeline.musculoskeletal.muscle_set import fiber_types_from_spec
+from pipeline.musculoskeletal.muscle_set import MuscleSet, fiber_types_from_spec
 from pipeline.optimization.frame_problem import COSTS
 from pipeline.studies.schema import declare_fields, key, reference
 
@@ -220,7 +220,12 @@ class PlotSettings:
 @dataclass(frozen=True, kw_only=True)
 class InverseSettings(StudySettings):
     """Inverse dynamics with muscles on a prescribed motion (thesis §3.4–3.5, §4.2–4.4):
-    :mod:`pipeline.studies.inverse`."""
+    :mod:`pipeline.studies.inverse`.
+
+    Not a key: ``muscle_set``, a muscle set to use instead of reading ``muscles`` (a sweep's variant:
+    the file's set as the sweep edits it in memory, :mod:`pipeline.sweeps.variants`); None reads the file."""
+
+    muscle_set: MuscleSet | None = field(default=None, repr=False)
 
     urdf: Path = key("the limb, relative to the study file")
     muscles: Path | None = key("the muscle set; none: inverse dynamics (every driver takes its joint's generalized "
@@ -325,7 +330,11 @@ class SceneSettings:
 @dataclass(frozen=True, kw_only=True)
 class ForwardSettings(StudySettings):
     """Forward dynamics driven by muscle activations, the thesis's "MOTION" analysis (§3.6, §4.1):
-    :mod:`pipeline.studies.forward`."""
+    :mod:`pipeline.studies.forward`.
+
+    Not a key: ``muscle_set``, as for an inverse study."""
+
+    muscle_set: MuscleSet | None = field(default=None, repr=False)
 
     urdf: Path = key("the mechanism, relative to the study file; its root link is ground")
     muscles: Path = key("the muscle set")
