@@ -8,7 +8,7 @@ import pytest
 from pipeline.studies import inverse
 from pipeline.sweeps import worker
 from pipeline.sweeps.command import batches
-from pipeline.sweeps.sweep_file import load_sweep, reference_section, REFERENCE_HEADING
+from pipeline.sweeps.sweep_file import REFERENCE_HEADING, load_sweep, reference_section
 from pipeline.sweeps.variants import plan_sweep, variant_documents, variant_study
 from tests.conftest import REPO, ROBOTS
 

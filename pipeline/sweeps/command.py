@@ -158,6 +158,8 @@ def run_sweep(sweep_file: str | Path, out: str | Path, *, workers: int | None = 
     the sweep's summary (also ``out/summary.json``). ``folders``: each variant's results folder in
     ``out/variants/<variant>/``. Raises :class:`InputError` for a bad sweep file, folder or cluster
     address, and :class:`SweepInterrupted` after a termination signal (the table kept)."""
+    if workers is not None and workers < 1:
+        raise InputError(f"must be at least 1, got {workers}", item="--workers", fix="give --workers 1 or more")
     if scheduler and workers:
         raise InputError("is for the local cluster: the scheduler's cluster has its own workers", item="--workers",
                          fix="give --workers or --scheduler, not both")

@@ -30,7 +30,8 @@ def _positions(values: list) -> tuple[np.ndarray, list, bool]:
 
 def _edges(centres: np.ndarray) -> np.ndarray:
     if len(centres) == 1:
-        return np.array([centres[0] - 0.5, centres[0] + 0.5]) if centres[0] == 0 else centres[0] * np.array([0.95, 1.05])
+        half = 0.5 if centres[0] == 0 else 0.05 * abs(centres[0])
+        return np.array([centres[0] - half, centres[0] + half])
     mid = (centres[1:] + centres[:-1]) / 2
     return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])
 

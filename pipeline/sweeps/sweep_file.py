@@ -292,6 +292,6 @@ def reference_section() -> str:
     """The generated part of ``docs/sweeps.md``: every key of a sweep file."""
     lines = [REFERENCE_HEADING, "",
              "Generated from the declarations in `pipeline/sweeps/sweep_file.py` by "
-             "`python -m pipeline.sweeps docs/sweeps.md` (`tests/test_sweep_file.py` fails while it is out "
+             "`python -m pipeline.sweeps docs/sweeps.md` (`tests/test_sweep_variants.py` fails while it is out "
              "of date).", ""]
     return "\n".join(lines + key_tables(SweepSettings)).rstrip() + "\n"

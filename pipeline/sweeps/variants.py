@@ -440,7 +440,8 @@ def plan_sweep(sweep: SweepSettings) -> SweepPlan:
         for source, doc in documents.items():
             for m in s.muscles or list(_muscle_entries(doc)):
                 if m not in _muscle_entries(doc):
-                    raise InputError(f"'{m}' is not a muscle of the set", file=sweep.file, item=f"scale[{k + 1}].muscles",
+                    raise InputError(f"'{m}' is not a muscle of the set", file=sweep.file,
+                                     item=f"scale[{k + 1}].muscles",
                                      fix="use: " + ", ".join(_muscle_entries(doc)))
                 if _muscle_value(doc, m, steps, f"scale[{k + 1}].field", sweep.file, source) is None:
                     raise InputError(f"muscle '{m}' gives no {s.field} in {Path(source).name} to scale",
@@ -454,7 +455,8 @@ def plan_sweep(sweep: SweepSettings) -> SweepPlan:
                for v in (_resolved(sweep, targets[n], x) for x in values)]
     unread = [p for p in inputs if not p.is_file()]
     if unread:
-        raise InputError(f"file not found: {unread[0]}", file=sweep.file, fix="check the path, relative to the sweep file")
+        raise InputError(f"file not found: {unread[0]}", file=sweep.file,
+                         fix="check the path, relative to the sweep file")
     parts = [str(study.file), document, documents, changes, cases, {n: [m, [s.__dict__ for s in st]]
                                                                     for n, (m, st) in scales.items()}]
     base = SweepBase(_fingerprint(parts, inputs[1:]), study.file, document, study.analysis, documents, targets,
