@@ -9,8 +9,12 @@ runner of the study's analysis (:data:`pipeline.studies.RUNNERS`). Measured on a
 machine (load ≈ 2.5, best of 7; ``python -X importtime`` shows where the time goes): ``--help``
 takes 0.1 s instead of 2.0 s with every command's module (scipy, matplotlib, the solvers), ``view``
 and ``export-html`` start in 0.25 s instead of 2.0 s, and an isolated study's imports take 1.0 s
-instead of 1.46 s with all three runners (it needs neither scipy.signal nor the multibody solvers). ``pipeline/studies/inputs.py`` and ``tables.py`` import two model types for
-annotations only (``TYPE_CHECKING``) for the same reason.
+instead of 1.46 s with all three runners (it needs neither scipy.signal nor the multibody solvers).
+``pipeline/studies/inputs.py`` and ``tables.py`` import two model types for annotations only
+(``TYPE_CHECKING``) for the same reason. Below, the modules a run may not need are imported where
+they are used, each with its measurement: matplotlib (the figures, :mod:`pipeline.studies.plots`:
+``run --plots none`` never loads it), scipy.signal (the filters), scipy.integrate (forward
+dynamics) and scipy.optimize (two root finders of ``muscles``).
 """
 
 from __future__ import annotations
@@ -26,8 +30,14 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from pipeline import __version__, progress
-from pipeline.errors import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_SOLVER_FAILURE, InputError, SolverFailure,
-                             show_warning)
+from pipeline.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_SOLVER_FAILURE,
+    InputError,
+    SolverFailure,
+    show_warning,
+)
 from pipeline.io.results_folder import discard_unfinished
 
 
@@ -54,11 +64,15 @@ def build_parser() -> argparse.ArgumentParser:
                                 help="replace DIR if it is a results folder natmus wrote (it holds .natmus-results)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    p = sub.add_parser("run", parents=[common, results_folder], help="run a study file and write its results into a folder",
+    p = sub.add_parser("run", parents=[common, results_folder],
+                       help="run a study file and write its results into a folder",
                        description="Run STUDY.toml (its 'analysis' key says which analysis) and "
                                    "write its tables, plots and summary into DIR, created whole "
                                    "or not at all.")
     p.add_argument("study", type=Path, metavar="STUDY.toml")
+    p.add_argument("--plots", choices=("all", "none"), default="all",
+                   help="'none': write the tables, summary and scene but no figures (faster; matplotlib is "
+                        "not loaded); 'python -m pipeline compare' or the tables draw them later (default: all)")
     p.set_defaults(handler=_call("pipeline.studies", "run_command"))
 
     p = sub.add_parser("sweep", parents=[common], help="run the variants of a study on Dask into one table",
@@ -78,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write each variant's results folder, as 'run' writes it, into DIR/variants/<variant>")
     p.set_defaults(handler=_call("pipeline.sweeps.command", "sweep_command"), handles_interrupts=True)
 
-    p = sub.add_parser("compare", parents=[common, results_folder], help="draw a muscle of two results folders against each other",
+    p = sub.add_parser("compare", parents=[common, results_folder],
+                       help="draw a muscle of two results folders against each other",
                        description="Draw each MUSCLE's total force and activation in two finished runs over "
                                    "their common frames, DIR_A solid, DIR_B dashed, into DIR/compare_<muscle>.png "
                                    "(written whole or not at all). Nothing is solved again.")

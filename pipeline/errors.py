@@ -7,8 +7,10 @@ there is one), the item inside it, what is wrong and how to fix it, so that the 
 print it as one line. :class:`SolverFailure` is a solver that did not converge on a problem that
 has a solution: it is never reported as a result.
 
-A study that ends because the muscles cannot hold the load is a result (exit 0, the failure in
-``summary.json``), not an error.
+A study that ends because the muscles cannot hold the load is a result (exit 0, ``status``
+"cannot_hold" and the failure in ``summary.json``), not an error. One that ends because the
+solvers failed on a frame writes its folder with the frames before it and ``status``
+"solver_failure" in ``summary.json``, and ``run`` then exits with :data:`EXIT_SOLVER_FAILURE`.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ class InputError(ValueError):
             text += f" ({fix})"
         super().__init__(text)
 
-    def in_file(self, file: str | Path) -> "InputError":
+    def in_file(self, file: str | Path) -> InputError:
         """The same error, attributed to ``file`` if it names none yet."""
         if self.file is not None:
             return self
@@ -68,8 +70,10 @@ def show_warning(message, category, filename, lineno, file=None, line=None) -> N
 class SolverFailure(RuntimeError):
     """A solver failed where the problem has a solution (a QP or an integrator did not converge).
 
-    ``str(error)`` names what failed, where (the frame's time) and what to try; the command line
-    prints it as one line and exits with :data:`EXIT_SOLVER_FAILURE`.
+    ``str(error)`` names the study, the frame's time, what failed and where the frames before it
+    were written; the command line prints it as one line and exits with :data:`EXIT_SOLVER_FAILURE`.
+    ``run`` raises it after writing the results folder, whose ``summary.json`` says
+    ``"status": "solver_failure"``.
     """
 
 
@@ -78,7 +82,9 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 """Bad input (:class:`InputError`): nothing was written."""
 EXIT_SOLVER_FAILURE = 3
-"""A solver failed (:class:`SolverFailure`): nothing was written."""
+"""A solver failed (:class:`SolverFailure`): an inverse ``run`` wrote its folder with the frames solved
+before the failure, and ``summary.json`` says ``"status": "solver_failure"``, the frame's time and the
+reason; a forward run whose integration failed wrote nothing."""
 EXIT_INTERRUPTED = 130
 """Interrupted by Ctrl-C (SIGINT, 128 + 2): nothing was written. SIGTERM and SIGHUP end a command the
 same way, with 128 + their number (143, 129), as a shell reports a signal."""

@@ -32,8 +32,8 @@ when no energy enters (all F_CE = 0) it is the energy error itself.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 from scipy.integrate import cumulative_simpson, cumulative_trapezoid
@@ -43,6 +43,7 @@ from muscles import fatigue as fat
 from muscles.hill import PASSIVE_KNEE, PASSIVE_PLATEAU, MuscleArrays, muscle_arrays
 from muscles.parameters import MuscleParameters
 from pipeline import progress
+from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.constraints import ConstraintSet
 from pipeline.multibody.forward_dynamics import AppliedForces, IntegratorSettings, forward_dynamics
@@ -51,7 +52,6 @@ from pipeline.multibody.natural_coordinates import Model
 from pipeline.musculoskeletal.activation_sources import ActivationSource
 from pipeline.musculoskeletal.fibers import FiberState, fiber_state
 from pipeline.musculoskeletal.paths import MusclePaths
-
 
 # ---------------------------------------------------------------------------
 # Fatigue along a prescribed activation
@@ -123,10 +123,10 @@ def fatigue_history(activation: ActivationSource, params: Sequence[MuscleParamet
     time = np.concatenate(grid)
     out = [sums(state)]
     for a, b in zip(time[:-1], time[1:]):
-        a_mid, rc0 = activation(0.5 * (a + b)), fat.residual_capacity(state)
-        trial = fat.advance(state, a_mid * rc0, b - a, arrays, ceiling, rest_recovery)
-        rc_mid = 0.5 * (rc0 + fat.residual_capacity(trial))
-        state = fat.advance(state, a_mid * rc_mid, b - a, arrays, ceiling, rest_recovery)
+        a_mid, rc0 = activation(0.5 * (a + b)), fat.residual_capacity(state, check=False)
+        trial = fat.advance(state, a_mid * rc0, b - a, arrays, ceiling, rest_recovery, check=False)
+        rc_mid = 0.5 * (rc0 + fat.residual_capacity(trial, check=False))
+        state = fat.advance(state, a_mid * rc_mid, b - a, arrays, ceiling, rest_recovery, check=False)
         out.append(sums(state))
     MA, MR, MF = (np.array(x) for x in zip(*out))
     return FatigueHistory(time, MA, MR, MF)
@@ -225,6 +225,7 @@ def _conservative_potential(model: Model, loads: Loads | None):
     return V
 
 
+@with_limited_blas_threads
 def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, activation: ActivationSource, q0, qd0,
                             t_eval, *, loads: Loads | None = None, fatigue: FatigueHistory | None = None,
                             physiological: bool = True,

@@ -13,7 +13,14 @@ once and warm-started). Fatigue in the loop: after each frame, the target load
 compartments advance exactly (:func:`muscles.fatigue.advance`); the next frame's χ
 uses the new RC (Eq. 2.13). A frame the muscles cannot satisfy ends the run
 (``failure``), naming its time and the joints they could not hold, unless
-reserves are switched on (``mode = "reserves"``).
+reserves are switched on (``mode = "reserves"``). A frame the solvers fail on
+(status "failed", :attr:`MuscleIDResult.solver_failed`) ends it too: that is not a result.
+
+What does not depend on the previous frame is computed for all frames at once before the loop:
+path kinematics, fiber states, g_PE and b, Φqᵀ, the condensation of the free multipliers (one
+stacked LU, :func:`pipeline.optimization.condensation.frame_condensations`, when Φqᵀ is square
+and regular) and, without fatigue, χ. The loop then holds the QP (warm-started) and, with
+fatigue, RC, χ and the exact fatigue step (over :func:`fatigue_steps`).
 """
 
 from __future__ import annotations
@@ -26,13 +33,20 @@ import numpy as np
 from muscles import fatigue as fat
 from muscles.hill import muscle_arrays
 from pipeline import progress
+from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.multibody.constraints import ConstraintSet
 from pipeline.multibody.kinematics import KinematicsResult
 from pipeline.multibody.loads import Loads
+from pipeline.musculoskeletal.fibers import (
+    FiberState,
+    contractile_directions,
+    fiber_state,
+    no_fibers,
+    passive_generalized_force,
+)
 from pipeline.musculoskeletal.paths import MusclePaths, PathKinematics
-from pipeline.musculoskeletal.fibers import (FiberState, contractile_directions, fiber_state, no_fibers,
-                                             passive_generalized_force)
-from pipeline.optimization.frame_problem import FrameProblem
+from pipeline.optimization.condensation import Condensation, frame_condensations
+from pipeline.optimization.frame_problem import FrameProblem, free_indices
 from pipeline.optimization.proxsuite_solver import ProblemDefinition, StaticOptimizer
 from pipeline.optimization.solution import FrameSolution
 
@@ -87,7 +101,9 @@ class MuscleIDResult:
         fibers: :class:`FiberState` over all frames (lengths, velocities, F̂_CE, F_PE).
         lam: (n, n_rows) multipliers; reserve: (n, n_bounded) effort beyond ε [N·m].
         status: per frame "optimal" | "reserve" | "infeasible" | "failed" | "" (not solved).
-        failure: None, or the :class:`FrameFailure` (time [s], joints, message) of the first infeasible frame.
+        failure: None, or the :class:`FrameFailure` (time [s], joints, message) of the frame the run stopped
+            at: one the muscles cannot hold ("infeasible") or one the solvers failed on ("failed":
+            :attr:`solver_failed`).
         iterations: QP iterations per frame.
         problems, solutions: with ``options.record_problems``, the
             :class:`pipeline.optimization.static_optimization.FrameProblem` of every frame the loop
@@ -112,6 +128,11 @@ class MuscleIDResult:
     solutions: tuple[FrameSolution, ...] = ()
 
     @property
+    def solver_failed(self) -> bool:
+        """The run stopped at a frame the solvers failed on (not one the muscles cannot hold)."""
+        return self.failure is not None and self.status[self.n_solved] == "failed"
+
+    @property
     def f_ce(self) -> np.ndarray:
         """Contractile force F_CE = a·RC·F̂_CE [N] (Eq. 2.13)."""
         return self.activation * self.rc * self.fibers.fhat_ce
@@ -122,6 +143,7 @@ class MuscleIDResult:
         return self.fibers.f_pe + self.f_ce
 
 
+@with_limited_blas_threads
 def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loads, paths: MusclePaths | None,
                             options: MuscleIDOptions, path_kinematics: PathKinematics | None = None) -> MuscleIDResult:
     """Solve every frame of ``kin`` (a :class:`pipeline.multibody.kinematics.KinematicsResult`).
@@ -147,15 +169,20 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
         fibers = no_fibers(n_f, model.n_q)
         g_pe = 0.0
     b = loads.generalized_forces(model, kin.q) + g_pe - kin.qdd @ model.mass_matrix()
-    J = cs.jacobian(kin.q, kin.values)
+    Phi_q_T = np.swapaxes(cs.jacobian(kin.q, kin.values), 1, 2)
     bounded_rows = [cs.block(f"{j}.driver").slice.start for j in options.bounded]
     problem = ProblemDefinition(model.n_q, cs.n_rows, n_m, cost=options.cost, bounded=tuple(bounded_rows),
                                 driver_names=tuple(options.bounded), epsilon=options.epsilon, mode=options.mode,
                                 a_min=arrays.a_min if n_m else 0.0, a_max=arrays.a_max if n_m else 1.0)
     opt = StaticOptimizer(problem)
+    condensations = _stacked_condensations(Phi_q_T, problem) or [None] * n_f
     fib = fat.fiber_arrays(params) if n_m else None
     state = fat.fresh_state(fib) if n_m else None
     fatigable = options.fatigue and n_m and bool(np.any(fib.fatigable))
+    fresh = np.ones(n_m)
+    if not fatigable:   # RC = 1 throughout: χ and F̂_CE of every frame at once (Eq. 3.36)
+        chi_frames = np.swapaxes(fibers.direction, 1, 2) * fibers.fhat_ce[:, None, :]
+    steps = fatigue_steps(kin.time) if fatigable else None
 
     nan = np.full((n_f, n_m), np.nan)
     act, rc_all = nan.copy(), nan.copy()
@@ -168,17 +195,16 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
     failure = None
     n_solved = 0
     problems, solutions = [], []
-    rc = np.ones(n_m)
+    rc = fresh
     with progress.progress(n_f, "static optimisation") as bar:
         for f in range(n_f):
-            if n_m:
-                rc = fat.residual_capacity(state) if fatigable else np.ones(n_m)
-                fhat = fibers.fhat_ce[f] * rc
+            if fatigable:
+                rc = fat.residual_capacity(state, check=False)
                 chi = contractile_directions(fibers, f, rc)
             else:
-                fhat = np.zeros(0)
-                chi = np.zeros((model.n_q, 0))
-            opt.update(J[f].T, chi, b[f], fhat_ce=fhat, pcsa=arrays.pcsa)
+                chi = chi_frames[f]
+            opt.update(Phi_q_T[f], chi, b[f], fhat_ce=fibers.fhat_ce[f] * rc, pcsa=arrays.pcsa,
+                       condensation=condensations[f])
             sol = opt.solve()
             if options.record_problems:
                 problems.append(opt.frame_problem())
@@ -187,8 +213,8 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
             iterations[f] = sol.iterations
             if sol.status in ("infeasible", "failed"):
                 joints = tuple(sol.infeasible_drivers)
-                why = sol.message or ("the muscles cannot hold " + ", ".join(joints) +
-                                      f" within ε = {options.epsilon:g} N·m")
+                why = sol.message if sol.status == "failed" else (
+                    "the muscles cannot hold " + ", ".join(joints) + f" within ε = {options.epsilon:g} N·m")
                 failure = FrameFailure(float(kin.time[f]), joints, why)
                 break
             act[f], lam[f], reserve[f], rc_all[f] = sol.a, sol.lam, sol.reserve, rc
@@ -196,9 +222,38 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
                 compartments[0, f], compartments[1, f], compartments[2, f] = state.MA, state.MR, state.MF
             n_solved = f + 1
             if fatigable and f + 1 < n_f:
-                state = fat.advance(state, sol.a * rc, float(kin.time[f + 1] - kin.time[f]), fib,
-                                    ceiling=options.ceiling, rest_recovery=options.rest_recovery)
+                state = fat.advance(state, sol.a * rc, steps[f], fib, ceiling=options.ceiling,
+                                    rest_recovery=options.rest_recovery, check=False)
             bar.update(1)
     MA, MR, MF = compartments.sum(axis=-1)      # NaN stays NaN after a failure
     return MuscleIDResult(kin.time, n_solved, act, rc_all, MA, MR, MF, fibers, lam, reserve, status,
                           failure, iterations, tuple(options.bounded), tuple(problems), tuple(solutions))
+
+
+def _stacked_condensations(Phi_q_T: np.ndarray, problem: ProblemDefinition) -> list[Condensation] | None:
+    """Every frame's condensation from one stacked LU when Φqᵀ is square and regular (the first frame's rank
+    decides, as in :class:`StaticOptimizer`); None otherwise (the optimizer then condenses frame by frame)."""
+    n_f, n_q, n_lambda = Phi_q_T.shape
+    if n_f == 0 or n_q != n_lambda or np.linalg.matrix_rank(Phi_q_T[0]) < n_q:
+        return None
+    return frame_condensations(Phi_q_T, np.asarray(problem.bounded, dtype=int),
+                               free_indices(n_lambda, problem.bounded))
+
+
+REGULAR_GRID_TOLERANCE = 1e-9
+"""Relative spread of the frame steps below which the frames are a regular grid [-]."""
+
+
+def fatigue_steps(time: np.ndarray) -> np.ndarray:
+    """The steps [s] over which each frame's target load holds: ``diff(time)``, or on a regular grid
+    (every step within :data:`REGULAR_GRID_TOLERANCE` of their mean) the nominal step, the mean rounded to
+    12 significant digits. ``start + step·k`` gives steps that differ by rounding (0.01 ± 5e-15 s on the
+    hold's grid: 14 different values), and each distinct step costs the exact fatigue step a matrix
+    exponential of its own."""
+    steps = np.diff(np.asarray(time, dtype=float))
+    if len(steps) == 0:
+        return steps
+    mean = float(np.mean(steps))
+    if np.all(np.abs(steps - mean) <= REGULAR_GRID_TOLERANCE * abs(mean)):
+        return np.full(len(steps), float(f"{mean:.12g}"))
+    return steps

@@ -54,13 +54,13 @@ a study writes its scene without loading the viewer (meshcat, trimesh).
 from __future__ import annotations
 
 import json
+import re
 import shutil
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Sequence, Union
 
 import numpy as np
-from matplotlib.colors import to_hex
 
 from pipeline.errors import InputError
 from pipeline.multibody.rotations import matrices_from_quaternions, quaternions_from_matrices
@@ -133,7 +133,7 @@ class Mesh(_Shape):
     kind = "mesh"
 
 
-Shape = Union[Capsule, Cylinder, Box, Sphere, Mesh]
+Shape = Capsule | Cylinder | Box | Sphere | Mesh
 _SHAPES = {cls.kind: cls for cls in (Capsule, Cylinder, Box, Sphere, Mesh)}
 
 
@@ -145,8 +145,16 @@ def _vec3(x, what: str) -> tuple[float, float, float]:
     return tuple(float(v) for v in a)
 
 
+_HEX_COLOR = re.compile("#[0-9a-fA-F]{6}")
+
+
 def _hex_color(c) -> str:
     """'#rrggbb' of a colour given as '#rrggbb', (r, g, b) in 0..1 or a matplotlib name."""
+    if isinstance(c, str) and _HEX_COLOR.fullmatch(c):
+        return c.lower()        # as to_hex gives it, without importing matplotlib for the default colours
+    # matplotlib costs 0.1–0.3 s of start-up (python -X importtime): imported for other forms only
+    from matplotlib.colors import to_hex
+
     try:
         return to_hex(c)
     except (ValueError, TypeError):
@@ -304,13 +312,18 @@ def scene_json(scene: Scene) -> dict:
         if len(muscle.points) != n:
             raise InputError(f"{len(muscle.points)} frames of points, expected {n}",
                              item=f"muscles[{muscle.name}].points", fix="one (k,3) array per frame")
-        frames = []
-        for i, p in enumerate(muscle.points):
-            p = np.asarray(p, dtype=float)
-            if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2 or not np.all(np.isfinite(p)):
-                raise InputError(f"frame {i}: points have shape {p.shape}, expected (k>=2, 3)",
-                                 item=f"muscles[{muscle.name}].points", fix="origin ... insertion")
-            frames.append(_rounded(p.reshape(-1), LENGTH_DECIMALS))
+        stacked = muscle.points if isinstance(muscle.points, np.ndarray) else None
+        if stacked is not None and stacked.ndim == 3 and stacked.shape[1] >= 2 and stacked.shape[2] == 3 \
+                and np.all(np.isfinite(stacked)):   # the same points at every frame: rounded at once
+            frames = _rounded(stacked.reshape(len(stacked), -1), LENGTH_DECIMALS)
+        else:
+            frames = []
+            for i, p in enumerate(muscle.points):
+                p = np.asarray(p, dtype=float)
+                if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2 or not np.all(np.isfinite(p)):
+                    raise InputError(f"frame {i}: points have shape {p.shape}, expected (k>=2, 3)",
+                                     item=f"muscles[{muscle.name}].points", fix="origin ... insertion")
+                frames.append(_rounded(p.reshape(-1), LENGTH_DECIMALS))
         doc["muscles"].append({"name": muscle.name, "points": frames})
     for arrow in scene.arrows:
         check_name("arrows", arrow.name)

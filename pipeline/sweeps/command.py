@@ -2,8 +2,8 @@
 
 By default a local cluster (:class:`dask.distributed.LocalCluster`): one worker process per core this
 process may use (``--workers N`` to choose), one thread per worker and one BLAS thread per worker
-(Dask's nanny sets ``OMP_NUM_THREADS=1`` and the like before a worker starts, and :class:`OneBlasThread`
-limits the BLAS libraries a worker has loaded, :mod:`threadpoolctl`, on any cluster). ``--scheduler
+(Dask's nanny sets ``OMP_NUM_THREADS=1`` and the like before a worker starts, and on any cluster a task
+runs inside :func:`pipeline.blas_threads.limited_blas_threads`, as ``run`` does). ``--scheduler
 ADDRESS`` connects to a running cluster instead, on the same code path: the variants are grouped into
 tasks (:func:`batches`), submitted with ``Client.submit`` and gathered with ``as_completed``; Dask does
 the scheduling. The workers of such a cluster must import the same natmus and, with ``--folders``,
@@ -26,10 +26,10 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-from dask.distributed import Client, LocalCluster, WorkerPlugin, as_completed
-from threadpoolctl import threadpool_limits
+from dask.distributed import Client, LocalCluster, as_completed
 
 from pipeline import progress
+from pipeline.blas_threads import blas_thread_limit
 from pipeline.errors import InputError
 from pipeline.io.tables import one_line
 from pipeline.sweeps.sweep_file import load_sweep
@@ -46,16 +46,6 @@ CONNECT_TIMEOUT_S = 10.0
 """How long ``--scheduler`` waits for the scheduler, and for its first worker [s]."""
 
 _SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
-
-
-class OneBlasThread(WorkerPlugin):
-    """On each worker (those that join later too): limit the BLAS and OpenMP libraries loaded (numpy's and
-    scipy's, with the sweep's worker code) to one thread, so that the workers do not compete for cores."""
-
-    name = "natmus-one-blas-thread"
-
-    def setup(self, worker) -> None:
-        self.limits = threadpool_limits(limits=1)
 
 
 class SweepInterrupted(BaseException):
@@ -115,7 +105,6 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
         except TimeoutError:
             raise InputError(f"the scheduler at {scheduler!r} has no worker", item="--scheduler",
                              fix="start workers: dask worker ADDRESS --nthreads 1") from None
-        client.register_plugin(OneBlasThread())
         yield client
     finally:
         client.close()
@@ -163,6 +152,7 @@ def run_sweep(sweep_file: str | Path, out: str | Path, *, workers: int | None = 
     if scheduler and workers:
         raise InputError("is for the local cluster: the scheduler's cluster has its own workers", item="--workers",
                          fix="give --workers or --scheduler, not both")
+    blas_thread_limit()              # a bad NATMUS_BLAS_THREADS is refused before anything starts
     started = time.perf_counter()
     plan = plan_sweep(load_sweep(sweep_file))
     folder = SweepFolder.open(out, plan, overwrite=overwrite, command=command)

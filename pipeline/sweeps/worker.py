@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import progress
+from pipeline.blas_threads import limited_blas_threads
 from pipeline.errors import InputError, SolverFailure
 from pipeline.io.results_folder import output_folder
 from pipeline.io.tables import one_line
@@ -168,6 +169,8 @@ def run_variant(base: SweepBase, variant: Variant, folders: Path | None = None, 
 
 
 def run_batch(base: SweepBase, variants: list[Variant], folders: str | None = None, command: str = "") -> list[dict]:
-    """The rows of a batch of variants, solved one after the other (a Dask task), without progress output."""
+    """The rows of a batch of variants, solved one after the other (a Dask task), without progress output,
+    BLAS limited as in ``run`` (:func:`pipeline.blas_threads.limited_blas_threads`: one thread by default)."""
     progress.set_quiet(True)
-    return [run_variant(base, v, None if folders is None else Path(folders), command) for v in variants]
+    with limited_blas_threads():
+        return [run_variant(base, v, None if folders is None else Path(folders), command) for v in variants]
