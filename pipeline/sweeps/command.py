@@ -201,8 +201,9 @@ def run_sweep(sweep_file: str | Path, out: str | Path, *, workers: int | None = 
 def _summary_lines(summary: dict, out: Path) -> list[str]:
     status = ", ".join(f"{n} {s}" for s, n in summary["status"].items())
     speed = f" ({summary['variants_per_s']:.3g} variants/s)" if summary["variants_per_s"] else ""
+    workers = f"{summary['workers']} worker" + ("s" if summary["workers"] != 1 else "")
     lines = [f"{summary['title']}: {summary['variants']} variants in {out} ({status}); ran {summary['ran']} in "
-             f"{summary['wall_time_s']:.1f} s on {summary['workers']} workers{speed}, "
+             f"{summary['wall_time_s']:.1f} s on {workers}{speed}, "
              f"{summary['skipped_as_done_before']} done before"]
     if summary["variants_with_it"]:
         lines.append(f"  {summary['figure']}: min {summary['min']:.4g}, median {summary['median']:.4g}, "
