@@ -12,12 +12,15 @@ import sys
 import time
 
 import numpy as np
+import psutil
 import pyarrow.parquet as pq
 import pytest
 import tomli_w
 
+from pipeline import progress
 from pipeline.cli import main
 from pipeline.io.tables import read_table
+from pipeline.sweeps.command import NO_DASHBOARD
 from pipeline.sweeps.sweep_file import load_sweep
 from pipeline.sweeps.table import CSV_FILE, PARQUET_FILE
 from pipeline.sweeps.variants import plan_sweep, variant_documents
@@ -26,13 +29,37 @@ from tests.conftest import REPO, ROBOTS
 distributed = pytest.importorskip("distributed")
 
 HOLD = ROBOTS / "upper_limb" / "hold_150N.toml"
+TIME_LIMIT_S = 300
+"""A test of this module that takes longer fails (SIGALRM), so that a cluster that hangs cannot hang CI."""
+
+
+class TimeLimit(Exception):
+    pass
+
+
+@pytest.fixture(autouse=True)
+def time_limit():
+    """Fail the test after :data:`TIME_LIMIT_S` (the clusters are closed by their context managers)."""
+    def expire(signum, frame):
+        raise TimeLimit(f"over {TIME_LIMIT_S} s")
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(TIME_LIMIT_S)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def descendants() -> set[int]:
+    return {p.pid for p in psutil.Process().children(recursive=True)}
 
 
 @pytest.fixture(scope="module")
 def scheduler():
     """The address of a local cluster of two worker processes, one thread each."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=logging.ERROR) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, silence_logs=logging.ERROR,
+                                  **NO_DASHBOARD) as cluster:
         yield cluster.scheduler_address
 
 
@@ -135,17 +162,26 @@ def test_an_interrupted_sweep_keeps_a_consistent_table_that_the_same_command_com
     path.write_text(path.read_text().replace('[changes]\n"time.step" = 0.5\n', ""), encoding="utf-8")
     out = tmp_path / "out"
     command = [sys.executable, "-m", "pipeline", "-q", "sweep", str(path), "--out", str(out), "--workers", "2"]
-    process = subprocess.Popen(command, cwd=REPO, stderr=subprocess.PIPE, text=True,
+    process = subprocess.Popen(command, cwd=REPO, stderr=subprocess.PIPE, text=True, start_new_session=True,
                                env=dict(os.environ, PYTHONPATH=str(REPO)))
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and process.poll() is None:
-        if (out / PARQUET_FILE).exists() and pq.read_table(out / PARQUET_FILE).num_rows > 0:
-            break
-        time.sleep(0.2)
-    process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=120)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and process.poll() is None:
+            if (out / PARQUET_FILE).exists() and pq.read_table(out / PARQUET_FILE).num_rows > 0:
+                break
+            time.sleep(0.2)
+        workers = psutil.Process(process.pid).children(recursive=True)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:                  # it did not stop: end it and its cluster, by its group
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
     assert process.returncode == 130, err
     assert err.strip().splitlines()[-1].startswith("interrupted (SIGINT)")
+    assert len(workers) >= 2
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive                                 # the cluster's processes ended with the command
     rows = rows_of(out)
     assert 0 < len(rows) < 40
     assert sorted(int(r["index"]) for r in csv_rows(out)) == sorted(r["index"] for r in rows.values())
@@ -153,6 +189,30 @@ def test_an_interrupted_sweep_keeps_a_consistent_table_that_the_same_command_com
     code, summary = sweep(path, out, scheduler)
     assert code == 0 and (summary["ran"], summary["skipped_as_done_before"]) == (40 - len(rows), len(rows))
     assert len(rows_of(out)) == 40
+
+
+def test_a_local_clusters_processes_end_with_the_sweep(tmp_path):
+    path = write_sweep(tmp_path, '[grid]\n"muscles.defaults.fatigue.F" = [0.02, 0.03]\n')
+    before = descendants()
+    assert main(["-q", "sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2"]) == 0
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["workers"] == 2
+    _, alive = psutil.wait_procs([psutil.Process(p) for p in descendants() - before if psutil.pid_exists(p)],
+                                 timeout=10)
+    assert not alive
+
+
+def test_the_command_shows_its_progress_and_ends_with_a_summary(tmp_path, scheduler, capsys, monkeypatch):
+    monkeypatch.setattr(progress, "LINE_INTERVAL_S", 0.0)     # a line for each tenth, however fast
+    path = write_sweep(tmp_path, '[grid]\n"muscles.defaults.fatigue.F" = [0.02, 0.03, 0.04]\n')
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler", scheduler]) == 0
+    out, err = capsys.readouterr()
+    assert "sweep: 100 % (3 of 3 variants)" in err.splitlines()[-1]
+    first, figure, files = out.strip().splitlines()
+    assert first.startswith("sweep: 3 variants in ") and "(3 done); ran 3 in " in first
+    assert "on 2 workers" in first and first.endswith("0 done before")
+    median = float(np.median([rows_of(tmp_path / "out")[v]["failure_time_s"] for v in rows_of(tmp_path / "out")]))
+    assert figure.strip().startswith("failure_time_s: min ") and f"median {median:.4g}," in figure
+    assert "variants.parquet" in files and "failure_time_s.png" in files
 
 
 def test_per_variant_results_folders_are_written_only_when_asked(tmp_path, scheduler):

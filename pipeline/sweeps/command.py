@@ -45,6 +45,10 @@ MAX_BATCH = 64
 CONNECT_TIMEOUT_S = 10.0
 """How long ``--scheduler`` waits for the scheduler, and for its first worker [s]."""
 
+NO_DASHBOARD = {"dashboard_address": ":0", "scheduler_kwargs": {"dashboard": False}}
+"""A local cluster without a dashboard, its scheduler's HTTP server on a free port (Dask's default 8787,
+taken by another cluster, gives a warning on stderr)."""
+
 _SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
 
 
@@ -97,7 +101,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
                                  "cluster") from None
     else:
         cluster = LocalCluster(n_workers=workers or available_cores(), threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               silence_logs=logging.ERROR, **NO_DASHBOARD)
         client = Client(cluster)
     try:
         try:
