@@ -10,14 +10,16 @@ table, the figure), median of ``--repeat`` runs into fresh folders, one worker a
 a change in the machine's load falls on both. The loop is measured on a subset, every ``--loop-every``-th
 variant (20 of the 200 by default), ``run --plots none`` each (its tables, summary and scene, no figures:
 the loop's fastest form, so the ratio is conservative); its per-variant time stands for the 200 variants'
-loop, and its throughput (variants per second) is compared with the sweep's on two workers. The machine's
-load average is printed: on a shared machine the figures move with it.
+loop, and its throughput (variants per second) is compared with the sweep's on two workers. The CPU time of
+each command and of every process it waited for (the cluster's) is printed too, and the machine's load
+average: on a shared machine the wall times move with the load, the CPU times much less.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -51,10 +53,17 @@ muscles = ["BIClong", "BICshort", "BRA", "BRD"]
 """
 
 
-def timed(command: list[str]) -> float:
-    started = time.perf_counter()
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(command: list[str]) -> tuple[float, float]:
+    """The wall time and the CPU time of ``command`` and every process it started and waited for (the
+    cluster's nannies and workers) [s]."""
+    cpu, started = _children_cpu_s(), time.perf_counter()
     subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - started
+    return time.perf_counter() - started, _children_cpu_s() - cpu
 
 
 def write_variant_files(plan, folder: Path, every: int) -> list[Path]:
@@ -85,30 +94,38 @@ def main() -> None:
         plan = plan_sweep(load_sweep(sweep))
         n = len(plan.variants)
         print(f"load_average_1min_before: {os.getloadavg()[0]:.2f}")
-        runs = {1: [], 2: []}
+        runs, cpus = {1: [], 2: []}, {1: [], 2: []}
         for k in range(args.repeat):
             for workers in (1, 2):
-                runs[workers].append(timed([sys.executable, "-m", "pipeline", "-q", "sweep", str(sweep), "--out",
-                                            str(tmp / f"out-{workers}-{k}"), "--workers", str(workers)]))
+                wall, cpu = timed([sys.executable, "-m", "pipeline", "-q", "sweep", str(sweep), "--out",
+                                   str(tmp / f"out-{workers}-{k}"), "--workers", str(workers)])
+                runs[workers].append(wall)
+                cpus[workers].append(cpu)
         times = {workers: statistics.median(t) for workers, t in runs.items()}
+        cpu = {workers: statistics.median(t) for workers, t in cpus.items()}
         print(f"sweep_variants: {n}")
         for workers, label in ((1, "1_worker"), (2, "2_workers")):
             print(f"sweep_{label}_s: {times[workers]:.2f} (runs: {', '.join(f'{t:.1f}' for t in runs[workers])}; "
                   f"{times[workers] / n:.3f} s per variant)")
+            print(f"sweep_{label}_cpu_s: {cpu[workers]:.2f} (the command, its nannies and workers)")
         print(f"sweep_speedup_2_over_1_workers: {times[1] / times[2]:.2f} (aim >= 1.8)")
+        print(f"sweep_cpu_2_over_1_workers: {cpu[2] / cpu[1]:.2f} (the work that two workers add: 1.0 is none)")
 
         studies = write_variant_files(plan, tmp / "studies", args.loop_every)
         loop = " ; ".join(f"{sys.executable} -m pipeline -q run {s} --out {s.parent / 'out'} --plots none"
                           for s in studies)
-        loop_s = timed(["bash", "-c", loop])
+        loop_s, loop_cpu = timed(["bash", "-c", loop])
         loop_rate, sweep_rate = len(studies) / loop_s, n / times[2]
         print(f"loop_of_run_variants: {len(studies)} of {n} (every {args.loop_every}th; its per-variant time "
               f"stands for all {n})")
         print(f"loop_of_run_s: {loop_s:.2f} ({loop_s / len(studies):.2f} s per variant; {n} variants: "
               f"{n * loop_s / len(studies):.0f} s)")
+        print(f"loop_of_run_cpu_s: {loop_cpu:.2f} ({loop_cpu / len(studies):.2f} s per variant)")
         print(f"loop_of_run_variants_per_s: {loop_rate:.3f}")
         print(f"sweep_2_workers_variants_per_s: {sweep_rate:.3f}")
         print(f"sweep_throughput_over_loop: {sweep_rate / loop_rate:.1f} (aim >= 10)")
+        print(f"sweep_cpu_per_variant_over_loop: {(loop_cpu / len(studies)) / (cpu[2] / n):.1f} "
+              "(the loop's CPU time per variant over the 2-worker sweep's)")
         print(f"load_average_1min_after: {os.getloadavg()[0]:.2f}")
 
 

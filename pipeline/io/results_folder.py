@@ -203,8 +203,9 @@ def _write_error(out: Path, exc: OSError, what: str = "the results") -> InputErr
 
 
 @contextmanager
-def _interrupts_deferred():
-    """Hold SIGINT, SIGTERM and SIGHUP back (POSIX) while a folder is swapped into place."""
+def interrupts_deferred():
+    """Hold SIGINT, SIGTERM and SIGHUP back (POSIX) while a folder is swapped into place (or a sweep's table
+    and marker are replaced)."""
     block = getattr(signal, "pthread_sigmask", None)
     if block is None:
         yield
@@ -218,7 +219,7 @@ def _interrupts_deferred():
 
 def _put_in_place(tmp: Path, target: Path) -> None:
     """Rename ``tmp`` to ``target``, replacing the (checked) folder there."""
-    with _interrupts_deferred():
+    with interrupts_deferred():
         if not (target.exists() or target.is_symlink()):
             os.replace(tmp, target)
             return
@@ -313,7 +314,7 @@ def write_files(out: str | Path, files: dict[str, str], overwrite: bool = False,
                 with os.fdopen(os.open(temps[name], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666), "w",
                                encoding="utf-8") as fh:
                     fh.write(text)
-            with _interrupts_deferred():
+            with interrupts_deferred():
                 for name, tmp in temps.items():
                     os.replace(tmp, out / name)
         except OSError as exc:

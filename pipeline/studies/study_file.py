@@ -29,9 +29,10 @@ def read_study(file: Path, document: dict) -> AnySettings:
     return settings if settings.title else replace(settings, title=file.stem)
 
 
-def load_study(path: str | Path) -> AnySettings:
-    """Read and validate a study file; a missing file, bad TOML or a bad key is an :class:`InputError`."""
-    path = require_file(path, "study file", (".toml",))
+def toml_document(path: str | Path, what: str) -> tuple[Path, dict]:
+    """The resolved path and the parsed TOML of the ``what`` file (``"study file"``, ``"sweep file"``, …) at
+    ``path``; a missing file, bad TOML or a file not in UTF-8 is an :class:`InputError`."""
+    path = require_file(path, what, (".toml",))
     try:
         document = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -39,5 +40,11 @@ def load_study(path: str | Path) -> AnySettings:
                          fix="correct the TOML syntax at that line") from None
     except UnicodeDecodeError as exc:
         raise InputError(f"not a UTF-8 text file (byte {exc.start})", file=path,
-                         fix="give a TOML study file, saved as UTF-8") from None
-    return read_study(path.resolve(), document)
+                         fix=f"give a TOML {what}, saved as UTF-8") from None
+    return path.resolve(), document
+
+
+def load_study(path: str | Path) -> AnySettings:
+    """Read and validate a study file; a missing file, bad TOML or a bad key is an :class:`InputError`."""
+    path, document = toml_document(path, "study file")
+    return read_study(path, document)

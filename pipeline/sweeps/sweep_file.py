@@ -15,12 +15,12 @@ generated from these declarations (:func:`reference_section`)::
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from pipeline.errors import InputError, check_name, require_file
+from pipeline.errors import InputError, check_name
 from pipeline.studies.schema import key, key_tables, parse
+from pipeline.studies.study_file import toml_document
 
 SPACINGS = ("linear", "log")
 """How a ``[grid]`` range ``{ start, stop, count }`` spaces its values."""
@@ -273,15 +273,7 @@ def read_sweep(file: Path, document: dict) -> SweepSettings:
 
 def load_sweep(path: str | Path) -> SweepSettings:
     """Read and validate a sweep file; a missing file, bad TOML or a bad key is an :class:`InputError`."""
-    path = require_file(path, "sweep file", (".toml",))
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"not valid TOML: {exc}", file=path, fix="correct the TOML syntax at that line") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not a UTF-8 text file (byte {exc.start})", file=path,
-                         fix="give a TOML sweep file, saved as UTF-8") from None
-    return read_sweep(path.resolve(), document)
+    return read_sweep(*toml_document(path, "sweep file"))
 
 
 REFERENCE_HEADING = "## Every key"

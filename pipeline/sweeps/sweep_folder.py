@@ -18,9 +18,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import signal
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 from pipeline.errors import InputError
@@ -29,6 +27,7 @@ from pipeline.io.results_folder import (
     SUMMARY_FILE,
     check_output_folder,
     check_output_place,
+    interrupts_deferred,
     results_marker,
     write_marker,
 )
@@ -41,22 +40,6 @@ SWEEP_COPY = "sweep.toml"
 VARIANT_FOLDERS = "variants"
 FLUSH_INTERVAL_S = 2.0
 """The table is written after a finished task at most this often [s] (and always at the end)."""
-
-_SIGNALS = tuple(s for s in (getattr(signal, n, None) for n in ("SIGINT", "SIGTERM", "SIGHUP")) if s)
-
-
-@contextmanager
-def signals_held():
-    """Hold SIGINT, SIGTERM and SIGHUP back (POSIX) while the table and the marker are replaced."""
-    block = getattr(signal, "pthread_sigmask", None)
-    if block is None:
-        yield
-        return
-    previous = block(signal.SIG_BLOCK, _SIGNALS)
-    try:
-        yield
-    finally:
-        block(signal.SIG_SETMASK, previous)
 
 
 def _kept(rel: Path) -> bool:
@@ -144,7 +127,7 @@ class SweepFolder:
         """Write the table and the marker (signals held back meanwhile)."""
         if not force and time.monotonic() - self._flushed < FLUSH_INTERVAL_S:
             return
-        with signals_held():
+        with interrupts_deferred():
             self.table.write(self.path)
             write_marker(self.path, self.command, files=_files(self.path), sweep=self.plan.base.fingerprint)
         self._flushed = time.monotonic()

@@ -28,7 +28,6 @@ import hashlib
 import itertools
 import json
 import re
-import tomllib
 import types
 import typing
 import zlib
@@ -39,12 +38,12 @@ from typing import Any
 import numpy as np
 
 from muscles.parameters import MuscleParameters
-from pipeline.errors import InputError, require_file
+from pipeline.errors import InputError
 from pipeline.musculoskeletal.muscle_set import muscle_set_from_dict
 from pipeline.studies import study_inputs
 from pipeline.studies.schema import is_table, keys_of
 from pipeline.studies.settings import ANALYSES, AnySettings
-from pipeline.studies.study_file import load_study, read_study
+from pipeline.studies.study_file import load_study, read_study, toml_document
 from pipeline.sweeps.sweep_file import SCALE_PREFIX, SweepSettings
 
 MUSCLES_KEY = "muscles"
@@ -350,14 +349,6 @@ def _muscles_file(study_file: Path, document: dict) -> Path | None:
     return None if not isinstance(value, str) else (study_file.parent / value).resolve()
 
 
-def _read_toml(path: Path, what: str) -> dict:
-    path = require_file(path, what, (".toml",))
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"not a valid TOML file: {exc}", file=path) from None
-
-
 def _resolved(sweep: SweepSettings, target: Target, value):
     """A file name given in the sweep file, made absolute (relative to the sweep file's folder)."""
     if target.file and isinstance(value, str):
@@ -426,7 +417,7 @@ def plan_sweep(sweep: SweepSettings) -> SweepPlan:
     for name in (n for n in names if n == MUSCLES_KEY):        # other muscle sets a variant may take
         values = [sweep.changes.get(name), *(c.changes.get(name) for c in sweep.case), *sweep.grid.get(name, ())]
         muscle_files |= {(sweep.file.parent / v).resolve() for v in values if isinstance(v, str)}
-    documents = {str(p): _read_toml(p, "muscle set") for p in sorted(muscle_files)}
+    documents = {str(p): toml_document(p, "muscle set")[1] for p in sorted(muscle_files)}
     targets = {name: _target(name, sweep, study.analysis, document, documents) for name in dict.fromkeys(names)}
     for name in sweep.parameters:
         if sweep.sample and name in sweep.sample.distributions and not targets[name].numeric:
