@@ -8,6 +8,7 @@ import pytest
 from pipeline.studies import inverse
 from pipeline.sweeps import worker
 from pipeline.sweeps.command import batches
+from pipeline.sweeps.plots import sweep_figure
 from pipeline.sweeps.sweep_file import REFERENCE_HEADING, load_sweep, reference_section
 from pipeline.sweeps.variants import plan_sweep, variant_documents, variant_study
 from tests.conftest import REPO, ROBOTS
@@ -140,3 +141,11 @@ def test_the_reference_section_of_docs_sweeps_is_generated_from_the_declarations
     page = (REPO / "docs" / "sweeps.md").read_text(encoding="utf-8")
     assert REFERENCE_HEADING + page.split(REFERENCE_HEADING, 1)[1] == reference_section(), \
         "out of date: python -m pipeline.sweeps docs/sweeps.md"
+
+
+def test_the_heat_map_draws_a_log_spaced_parameter_on_a_log_axis():
+    rows = [{"status": "done", "F": F, "S": S, "t": 1.0 / F * S} for F in (0.01, 0.02, 0.04) for S in (0.6, 0.8, 1.0)]
+    fig = sweep_figure(rows, ["F", "S"], "t", None, None, "title", {})
+    ax = fig.axes[0]
+    assert (ax.get_xscale(), ax.get_yscale()) == ("log", "linear")
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.01", "0.02", "0.04"]

@@ -6,6 +6,7 @@ sweep), its distribution over the variants."""
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.ticker import NullLocator
 
 from pipeline.studies.plots import new_figure
 
@@ -28,7 +29,19 @@ def _positions(values: list) -> tuple[np.ndarray, list, bool]:
     return np.arange(len(distinct), dtype=float), distinct, False
 
 
-def _edges(centres: np.ndarray) -> np.ndarray:
+def is_geometric(centres: np.ndarray) -> bool:
+    """Whether three or more values are positive and evenly spaced in log (a ``spacing = "log"`` range):
+    such an axis is drawn in log."""
+    if len(centres) < 3 or np.any(centres <= 0):
+        return False
+    ratios = centres[1:] / centres[:-1]
+    return bool(np.allclose(ratios, ratios[0], rtol=1e-6) and not np.isclose(ratios[0], 1.0))
+
+
+def _edges(centres: np.ndarray, log: bool = False) -> np.ndarray:
+    """The cell edges around sorted ``centres``: midway between them (in log with ``log``)."""
+    if log:
+        return np.exp(_edges(np.log(centres)))
     if len(centres) == 1:
         half = 0.5 if centres[0] == 0 else 0.05 * abs(centres[0])
         return np.array([centres[0] - half, centres[0] + half])
@@ -65,7 +78,13 @@ def sweep_figure(rows: list[dict], parameters: list[str], figure: str, x: str | 
                 values = [r[figure] for r in done if r.get(x) == a and r.get(y) == b and r.get(figure) is not None]
                 if values:
                     cells[i, j] = float(np.median(values))
-        mesh = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(cells), cmap="viridis", shading="flat")
+        xlog, ylog = is_geometric(xs), is_geometric(ys)
+        mesh = ax.pcolormesh(_edges(xs, xlog), _edges(ys, ylog), np.ma.masked_invalid(cells), cmap="viridis",
+                             shading="flat")
+        if xlog:
+            ax.set_xscale("log")
+        if ylog:
+            ax.set_yscale("log")
         fig.colorbar(mesh, ax=ax, label=_label(figure, units))
         if cells.size <= MAX_ANNOTATED:
             for i in range(len(yv)):
@@ -76,7 +95,8 @@ def sweep_figure(rows: list[dict], parameters: list[str], figure: str, x: str | 
                                 color="k" if light else "w")
         for axis, positions, values, numeric in ((ax.xaxis, xs, xv, xnum), (ax.yaxis, ys, yv, ynum)):
             if not numeric or len(values) <= 12:
-                axis.set_ticks(positions, [f"{v:g}" if numeric else str(v) for v in values])
+                axis.set_ticks(positions, [f"{v:.3g}" if numeric else str(v) for v in values])
+                axis.set_minor_locator(NullLocator())
         ax.set_xlabel(_label(x, units))
         ax.set_ylabel(_label(y, units))
         others = [p for p in varying if p not in (x, y)]
