@@ -22,9 +22,10 @@ ALLOWED = {
     "sweeps": {"errors", "progress", "blas_threads", "multibody", "musculoskeletal", "optimization", "analyses",
                "io", "studies"},
     "viewer": {"errors", "progress", "multibody", "io"},
+    "inspection": {"errors", "progress", "blas_threads", "multibody", "musculoskeletal", "io", "studies", "viewer"},
     "notebook": {"errors", "progress", "blas_threads", "multibody", "musculoskeletal", "optimization", "analyses",
-                 "io", "studies", "sweeps", "viewer"},
-    "cli": {"errors", "progress", "io", "studies", "sweeps", "viewer"},
+                 "io", "studies", "sweeps", "viewer", "inspection"},
+    "cli": {"errors", "progress", "io", "studies", "sweeps", "viewer", "inspection"},
     "__main__": {"cli"},
     "__init__": set(),
 }
