@@ -180,6 +180,14 @@ def tendon_length(muscles: Thelen2003Arrays, fiber_length, mtu_length, *, check:
     return ml - L * np.cos(muscles.pennation_angle(L))
 
 
+def tendon_force(muscles: Thelen2003Arrays, fiber_length, mtu_length, *, check: bool = True):
+    """F_T = F0 f_T(ε) [N], ε = l_T/l_Ts − 1 with l_T of :func:`tendon_length`, at fiber lengths and MTU lengths
+    ``(..., n_muscles)`` [m]: the force the muscle pulls its path with."""
+    L, ml = _states("tendon_force", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length)
+    strain = (ml - L * np.cos(muscles.pennation_angle(L))) / muscles.tendon_length - 1.0
+    return muscles.F0 * _tendon_force_strain(strain, muscles.FmaxTendonStrain)
+
+
 def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, fv=1.0, *,
                          check: bool = True):
     """(a f_L f_V + f_PE) F0 cos α − F0 f_T(ε) [N]: the fiber force along the tendon less the tendon force.

@@ -22,6 +22,21 @@ length and rate. So a(t) and the compartments MA, MR, MF are computed before the
 most ``step`` seconds, with TL held on each step at a(mid-step)·RC(mid-step) (RC(mid-step) from a
 trial step); RC(t) is then read by linear interpolation. The splitting error is O(step²) in RC.
 
+Elastic tendons (``tendon="elastic"``, a ``thelen2003`` muscle set: OpenSim's Thelen2003Muscle, its tendon
+stretching, :mod:`muscles.elastic_tendon`): the fiber lengths L join (q, q̇) as states
+(:class:`ElasticTendonMuscles`, integrated by
+:class:`pipeline.multibody.forward_dynamics.InternalStates`), with ``dL/dt`` the fiber velocity that keeps fiber
+and tendon in equilibrium (:func:`muscles.elastic_tendon.fiber_velocity`), the tendon force ``F0 f_T(ε)`` along
+the path the muscle's force in Eq. 3.57 (``g_muscle = −Σ_m ∂Lp_m/∂q F_T,m``), and the fibers starting from
+OpenSim's initial equilibrium at (q0, q̇0) (:func:`muscles.elastic_tendon.initial_equilibrium`). Driven by
+excitations (an ActivationSource of ``interpolation="excitation"``), the activations are states too, following
+each muscle's Thelen2003 first-order dynamics (:func:`muscles.thelen2003.activation_derivative`) from the source's
+a(t0) under its held excitation; driven by activations, a(t) is read from the source. The fiber equation is stiff
+(a stiff tendon in series with the fiber's force–velocity damping: time constants of milliseconds against the
+motion's tenths of a second), so a stiff-capable integrator is needed: LSODA (``IntegratorSettings(method=
+"LSODA")``), which switches between Adams and BDF as the stiffness asks, is what :data:`ELASTIC_INTEGRATOR` gives;
+DOP853 would be held to the fiber's stability limit. No fatigue and no energy balance with elastic tendons.
+
 Energy (:class:`MuscleForwardResult`): ``E = ½ q̇ᵀ M q̇ − g_gᵀ q − Σ F_load·r_load
 + Σ_m cos²α_m U(L_m)`` with ``U(L) = ∫_{L0}^{L} F_PE`` (gravity, constant point loads and the
 passive elements are conservative; with constant pennation the passive power is
@@ -39,6 +54,7 @@ import numpy as np
 from scipy.integrate import cumulative_simpson, cumulative_trapezoid
 from scipy.interpolate import BSpline, make_interp_spline
 
+from muscles import elastic_tendon, thelen2003
 from muscles import fatigue as fat
 from muscles.hill import PASSIVE_KNEE, PASSIVE_PLATEAU, MuscleArrays, muscle_arrays
 from muscles.parameters import MuscleParameters
@@ -46,7 +62,7 @@ from pipeline import progress
 from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.constraints import ConstraintSet
-from pipeline.multibody.forward_dynamics import AppliedForces, IntegratorSettings, forward_dynamics
+from pipeline.multibody.forward_dynamics import AppliedForces, IntegratorSettings, InternalStates, forward_dynamics
 from pipeline.multibody.kinematics import DriverMotion
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import Model
@@ -160,7 +176,10 @@ class MuscleForwardResult:
         drift_position, drift_velocity (n,): max |Φ| and max |Φq q̇ − ν|;
         energy (n,) [J] (None if a load is not conservative), active_work (n,) [J] done by the
         contractile elements; energy_error = max |E − E(0) − W| [J] (None without energy);
-        n_evaluations: right-hand-side evaluations of the integrator.
+        n_evaluations: right-hand-side evaluations of the integrator;
+        tendons: with elastic tendons, the :class:`muscles.elastic_tendon.MuscleAnalysis` quantities at the frames
+            (fiber and tendon lengths, strain, velocities, active and passive fiber forces, tendon force); None with
+            rigid tendons.
     """
 
     time: np.ndarray
@@ -187,6 +206,7 @@ class MuscleForwardResult:
     active_work: np.ndarray
     energy_error: float | None
     n_evaluations: int
+    tendons: elastic_tendon.MuscleAnalysis | None = None
 
     @property
     def no_energy_enters(self) -> bool:
@@ -204,6 +224,92 @@ def muscle_generalized_force(paths: MusclePaths, arrays: MuscleArrays, activatio
         force = st.f_pe[0] + activation(t) * rc(t) * st.fhat_ce[0]
         return st.direction[0].T @ force
     return g
+
+
+TENDONS = ("rigid", "elastic")
+"""The tendon models of :func:`muscle_forward_dynamics`: the thesis's rigid tendon, Thelen2003's elastic one."""
+
+ELASTIC_INTEGRATOR = IntegratorSettings(method="LSODA", rtol=1e-8, atol=1e-10)
+"""The integrator settings for elastic tendons: LSODA, stiff-capable (module docstring)."""
+
+
+@dataclass(frozen=True)
+class ElasticTendonMuscles:
+    """Thelen2003 muscles with elastic tendons inside Eq. 3.57: their states z = (L, a) and forces.
+
+    Attributes:
+        paths: the muscle set's :class:`pipeline.musculoskeletal.paths.MusclePaths`.
+        thelen: its :class:`muscles.thelen2003.Thelen2003Arrays`.
+        activation: a(t), or the excitations u(t) held by an ActivationSource of ``interpolation="excitation"``.
+    """
+
+    paths: MusclePaths
+    thelen: thelen2003.Thelen2003Arrays
+    activation: ActivationSource
+
+    @property
+    def excitation_driven(self) -> bool:
+        """True when the activations are states driven by the source's excitations."""
+        return self.activation.interpolation == "excitation"
+
+    def initial_states(self, t0: float, q0, qd0) -> np.ndarray:
+        """z(t0): the fibers in OpenSim's initial equilibrium at (q0, q̇0) and a(t0) [m, -] (then a(t0) too, when
+        excitation-driven)."""
+        kin = self.paths.kinematics(np.asarray(q0, float)[None], np.asarray(qd0, float)[None])
+        a0 = np.clip(self.activation(t0), self.thelen.minimum_activation, 1.0)
+        fibers = elastic_tendon.initial_equilibrium(self.thelen, kin.length[0], kin.rate[0], a0).fiber_length
+        return np.concatenate([fibers, a0]) if self.excitation_driven else fibers
+
+    def activations(self, t, z):
+        """a [-] (…, n_m) at times t [s] and states z (…, n_z)."""
+        n = len(self.thelen.F0)
+        return z[..., n:] if self.excitation_driven else self.activation(t)
+
+    def forces(self, t, q, qd, z):
+        """(g_muscle (n_q,) = −Σ_m ∂Lp_m/∂q F_T,m [N], ż = (dL/dt [m/s], da/dt [1/s] when excitation-driven)):
+        the :class:`pipeline.multibody.forward_dynamics.InternalStates` right-hand side."""
+        th, n = self.thelen, len(self.thelen.F0)
+        kin = self.paths.kinematics(q[None], qd[None])
+        L, a = z[:n], self.activations(t, z)
+        length = kin.length[0]
+        v = elastic_tendon.fiber_velocity(th, L, length, a, check=False)
+        g = -kin.gradient[0].T @ elastic_tendon.tendon_force(th, L, length, check=False)
+        if not self.excitation_driven:
+            return g, v
+        u = self.activation.held_excitation(t)
+        da = thelen2003.activation_derivative(a, u, th.activation_time_constant, th.deactivation_time_constant,
+                                              th.minimum_activation)
+        return g, np.concatenate([v, da])
+
+
+def _joint_angles_and_rates(model: Model, Q, QD):
+    """(joint → angle (n,) [rad], joint → rate (n,) [rad/s]) of every moving joint at the frames."""
+    angles = {j: np.atleast_1d(model.joint_angle(Q, j)) for j in model.moving_joints}
+    rates = {j: np.einsum("nq,nq->n", np.asarray(model.joint_angle_gradient(Q, j)).reshape(Q.shape), QD)
+             for j in model.moving_joints}
+    return angles, rates
+
+
+def _elastic_result(elastic: ElasticTendonMuscles, res, kin, t_eval, activation: ActivationSource,
+                    fatigue: FatigueHistory, model: Model) -> MuscleForwardResult:
+    """The :class:`MuscleForwardResult` of a run with elastic tendons (its ``tendons`` given; energy not
+    accounted): ``fibers`` from the fiber states, ``f_ce`` the active and ``force`` the whole fiber force along the
+    fiber [N]."""
+    th = elastic.thelen
+    a = np.clip(elastic.activations(t_eval, res.z), th.minimum_activation, 1.0)
+    out = elastic_tendon.muscle_analysis(th, res.z[:, :len(th.F0)], kin.length, kin.rate, a)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fhat = np.where(a > 0.0, out.active_fiber_force / a, 0.0)
+    cos = np.cos(out.pennation_angle)
+    fibers = FiberState(out.fiber_length, out.fiber_velocity, fhat, out.passive_fiber_force,
+                        -kin.gradient * cos[..., None], kin.length, out.pennation_angle, cos)
+    MA, MR, MF, rc = fatigue.at(t_eval)
+    angles, rates = _joint_angles_and_rates(model, res.q, res.qd)
+    work = np.full(len(t_eval), np.nan)
+    return MuscleForwardResult(t_eval, res.q, res.qd, res.qdd, res.lam, angles, rates, elastic.paths.names, a,
+                               activation.held_excitation(t_eval), rc, MA, MR, MF, fibers, out.active_fiber_force,
+                               out.active_fiber_force + out.passive_fiber_force, kin.points, res.drift_position,
+                               res.drift_velocity, None, work, None, res.n_evaluations, out)
 
 
 def _conservative_potential(model: Model, loads: Loads | None):
@@ -233,7 +339,8 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
                             t_eval, *, loads: Loads | None = None, fatigue: FatigueHistory | None = None,
                             physiological: bool = True, motion: DriverMotion | None = None,
                             joint_torques: dict | None = None, ground_reactions: Callable | None = None,
-                            settings: IntegratorSettings = IntegratorSettings()) -> MuscleForwardResult:
+                            settings: IntegratorSettings = IntegratorSettings(), tendon: str = "rigid"
+                            ) -> MuscleForwardResult:
     """Integrate the muscle-driven Eq. 3.57 from (q0, q̇0) at t_eval[0] and report every frame.
 
     Args:
@@ -253,7 +360,10 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
         ground_reactions: callable(t) → ground reactions at t (as
             :class:`pipeline.multibody.forward_dynamics.AppliedForces` takes them).
         Energy is accounted only without the last three (they do work it does not track).
-        settings: the integrator's :class:`pipeline.multibody.forward_dynamics.IntegratorSettings`.
+        settings: the integrator's :class:`pipeline.multibody.forward_dynamics.IntegratorSettings` (elastic
+            tendons want a stiff-capable method: :data:`ELASTIC_INTEGRATOR`).
+        tendon: one of :data:`TENDONS`: "rigid" (default, the thesis's), or "elastic" (a ``thelen2003`` muscle set
+            only, without fatigue; the module docstring).
     """
     model = constraints.model
     params = paths.muscle_set.parameters
@@ -264,36 +374,53 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
     t_eval = np.asarray(t_eval, float)
     if t_eval.ndim != 1 or len(t_eval) < 2 or np.any(np.diff(t_eval) <= 0):
         raise InputError("output times must be at least two, increasing", item="t_eval")
+    if tendon not in TENDONS:
+        raise InputError(f"tendon {tendon!r} is not one of {TENDONS}", item="tendon")
+    elastic = None
+    if tendon == "elastic":
+        if paths.muscle_set.model != "thelen2003":
+            raise InputError(f"elastic tendons are Thelen2003's: the muscle set's model is "
+                             f"{paths.muscle_set.model!r}", item="tendon", fix='use a "thelen2003" muscle set')
+        if fatigue is not None or not physiological:
+            raise InputError("elastic tendons are simulated without fatigue and with the muscles' physiology",
+                             item="tendon", fix="turn fatigue off and physiological on, or use rigid tendons")
+        elastic = ElasticTendonMuscles(paths, paths.muscle_set.thelen2003_arrays(), activation)
     arrays = muscle_arrays(params)
     if fatigue is None:
         fatigue = fatigue_history(activation, params, (t_eval[0], t_eval[-1]), enabled=False)
-    g = muscle_generalized_force(paths, arrays, activation, fatigue.rc_at, physiological)
     t0, t1 = float(t_eval[0]), float(t_eval[-1])
     with progress.progress(1000, "forward dynamics", unit="‰") as bar:
         done = [0]
 
-        def g_with_progress(t, q, qd):
-            reached = int(1000 * (t - t0) / (t1 - t0))
-            if reached > done[0]:
-                bar.update(reached - done[0])
-                done[0] = reached
-            return g(t, q, qd)
+        def reporting(evaluate):
+            def evaluate_with_progress(t, *state):
+                reached = int(1000 * (t - t0) / (t1 - t0))
+                if reached > done[0]:
+                    bar.update(reached - done[0])
+                    done[0] = reached
+                return evaluate(t, *state)
+            return evaluate_with_progress
 
+        internal, g = None, None
+        if elastic is None:
+            g = reporting(muscle_generalized_force(paths, arrays, activation, fatigue.rc_at, physiological))
+        else:
+            internal = InternalStates(elastic.initial_states(t0, q0, qd0), reporting(elastic.forces))
         forces = AppliedForces(loads if loads is not None else Loads(), joint_torques=dict(joint_torques or {}),
-                               generalized_force=g_with_progress, ground_reactions=ground_reactions)
+                               generalized_force=g, ground_reactions=ground_reactions)
         res = forward_dynamics(constraints, q0, qd0, (t0, t1), t_eval, forces=forces, motion=motion,
-                               settings=settings)
+                               internal=internal, settings=settings)
 
     Q, QD = res.q, res.qd
     kin = paths.kinematics(Q, QD)
+    if elastic is not None:
+        return _elastic_result(elastic, res, kin, t_eval, activation, fatigue, model)
     fib = fiber_state(kin.length, kin.rate, kin.gradient, arrays, physiological)
     a = activation(t_eval)
     MA, MR, MF, rc = fatigue.at(t_eval)
     f_ce = a * rc * fib.fhat_ce
     force = fib.f_pe + f_ce
-    angles = {j: np.atleast_1d(model.joint_angle(Q, j)) for j in model.moving_joints}
-    rates = {j: np.einsum("nq,nq->n", np.asarray(model.joint_angle_gradient(Q, j)).reshape(Q.shape), QD)
-             for j in model.moving_joints}
+    angles, rates = _joint_angles_and_rates(model, Q, QD)
 
     cos2 = np.cos(arrays.pennation) ** 2
     power = -(cos2 * f_ce * fib.velocity).sum(axis=1)          # contractile power into the bodies [W]

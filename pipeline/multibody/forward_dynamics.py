@@ -32,7 +32,8 @@ from pipeline.multibody.loads import Loads
 @dataclass(frozen=True)
 class ForwardResult:
     """Trajectory at ``time``: q, q̇, q̈ (n, n_q), λ (n, n_rows), constraint drift max|Φ| and
-    max|Φq q̇ − ν| per frame, and the solver's statistics."""
+    max|Φq q̇ − ν| per frame, and the solver's statistics; ``z`` (n, n_z): the :class:`InternalStates` at the
+    frames (None without them)."""
 
     time: np.ndarray
     q: np.ndarray
@@ -42,6 +43,7 @@ class ForwardResult:
     drift_position: np.ndarray
     drift_velocity: np.ndarray
     n_evaluations: int
+    z: np.ndarray | None = None
 
 
 def _values_at(cs: ConstraintSet, motion: DriverMotion | None, t: float) -> dict:
@@ -115,15 +117,32 @@ class AppliedForces:
     ground_reactions: Callable | None = None
 
 
+@dataclass(frozen=True)
+class InternalStates:
+    """States integrated with (q, q̇) whose forces act on the bodies: a force element's own states, such as the
+    fiber lengths and activations of muscles with elastic tendons.
+
+    Attributes:
+        initial: z(t0) (n_z,) [state units].
+        forces: callable(t, q, q̇, z) → (g (n_q,) generalised force added to g [N], ż (n_z,) [state units/s]);
+            one call gives both, as both come from the same evaluation of the element.
+    """
+
+    initial: np.ndarray
+    forces: Callable
+
+
 @with_limited_blas_threads
 def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces: AppliedForces | None = None,
-                     motion: DriverMotion | None = None,
+                     motion: DriverMotion | None = None, internal: InternalStates | None = None,
                      settings: IntegratorSettings = IntegratorSettings()) -> ForwardResult:
     """Integrate Eq. 3.57 from (q0, q̇0) over ``t_span`` [s], reporting the state at ``t_eval``
     (default: 101 frames over the span).
 
     ``forces`` act on the bodies (default: gravity, ``Loads()``); ``motion`` supplies the
-    drivers of ``cs`` (if any) as callables of t. A failed integration raises RuntimeError.
+    drivers of ``cs`` (if any) as callables of t; ``internal`` states are integrated with (q, q̇), the state
+    vector then being (q, q̇, z) (the coordinate projection leaves z as it is). A failed integration raises
+    RuntimeError.
     """
     # scipy.integrate costs 0.1–0.4 s of start-up (python -X importtime) and every study imports this module
     # (IntegratorSettings): it is imported where the integration runs
@@ -162,27 +181,37 @@ def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces:
             g += measured.generalized_forces(model, q[None])[0]
         return g
 
-    def accelerations(t, q, qd):
+    def accelerations(t, q, qd, g):
         values = _values_at(cs, motion, t)
         J = cs.jacobian(q[None], values)[0]
         phi = cs.phi(q[None], values)[0]
         phid = J @ qd - cs.nu(q[None], values)[0]
-        rhs = np.concatenate([applied(t, q, qd),
-                              cs.gamma(q[None], qd[None], values)[0] - 2 * alpha * phid - beta ** 2 * phi])
+        rhs = np.concatenate([g, cs.gamma(q[None], qd[None], values)[0] - 2 * alpha * phid - beta ** 2 * phi])
         KKT[:nq, nq:] = J.T
         KKT[nq:, :nq] = J
         x = np.linalg.solve(KKT, rhs)
         return x[:nq], x[nq:]
 
+    def derivatives(t, y):
+        """(q̈, λ, ż) at the state y = (q, q̇, z)."""
+        q, qd, z = y[:nq], y[nq:2 * nq], y[2 * nq:]
+        g = applied(t, q, qd)
+        zd = z[:0]
+        if internal is not None:
+            g_internal, zd = internal.forces(t, q, qd, z)
+            g = g + g_internal
+        return (*accelerations(t, q, qd, g), zd)
+
     def rhs(t, y):
         count[0] += 1
-        q, qd = y[:nq], y[nq:]
-        return np.concatenate([qd, accelerations(t, q, qd)[0]])
+        qdd, _, zd = derivatives(t, y)
+        return np.concatenate([y[nq:2 * nq], qdd, zd])
 
     if t_eval is None:
         t_eval = np.linspace(t0, t1, 101)
     t_eval = np.asarray(t_eval, float)
-    y0 = np.concatenate([q0, qd0])
+    z0 = np.zeros(0) if internal is None else np.asarray(internal.initial, float).reshape(-1)
+    y0 = np.concatenate([q0, qd0, z0])
     if settings.project:
         ys = [y0]
         knots = t_eval if t_eval[0] == t0 else np.concatenate([[t0], t_eval])   # y0 is the state at t0
@@ -190,8 +219,8 @@ def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces:
             sol = solve_ivp(rhs, (a, b), ys[-1], method=method, rtol=rtol, atol=atol, max_step=settings.max_step)
             if not sol.success:
                 raise RuntimeError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
-            q, qd = consistent_initial_conditions(cs, sol.y[:nq, -1], sol.y[nq:, -1], b, motion)
-            ys.append(np.concatenate([q, qd]))
+            q, qd = consistent_initial_conditions(cs, sol.y[:nq, -1], sol.y[nq:2 * nq, -1], b, motion)
+            ys.append(np.concatenate([q, qd, sol.y[2 * nq:, -1]]))
         Y = np.array(ys[len(knots) - len(t_eval):])
     else:
         sol = solve_ivp(rhs, (t0, t1), y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
@@ -199,14 +228,14 @@ def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces:
         if not sol.success:
             raise RuntimeError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         Y = sol.y.T
-    Q, QD = Y[:, :nq], Y[:, nq:]
+    Q, QD = Y[:, :nq], Y[:, nq:2 * nq]
     QDD = np.empty_like(Q)
     LAM = np.empty((len(t_eval), nc))
     dp, dv = np.empty(len(t_eval)), np.empty(len(t_eval))
     for k, t in enumerate(t_eval):
-        QDD[k], LAM[k] = accelerations(t, Q[k], QD[k])
+        QDD[k], LAM[k], _ = derivatives(t, Y[k])
         values = _values_at(cs, motion, t)
         dp[k] = np.abs(cs.phi(Q[k][None], values)).max() if nc else 0.0
         dv[k] = np.abs(cs.jacobian(Q[k][None], values)[0] @ QD[k] - cs.nu(Q[k][None], values)[0]).max() \
             if nc else 0.0
-    return ForwardResult(t_eval, Q, QD, QDD, LAM, dp, dv, count[0])
+    return ForwardResult(t_eval, Q, QD, QDD, LAM, dp, dv, count[0], None if internal is None else Y[:, 2 * nq:])
