@@ -1,0 +1,127 @@
+"""Forward dynamics with Thelen2003's elastic tendons (pipeline/analyses/muscle_forward_dynamics.py,
+``tendon="elastic"``): the fiber states integrated with the multibody state, and OpenSim 4.6's Manager on arm26.
+
+OpenSim's arm26 wraps TRIlong, TRIlat, TRImed, BIClong and BRA over cylinders and ellipsoids; our arm26 has no
+wrapping (robots/arm26/README.md), so OpenSim's wrap objects are made inactive here: the check is of the muscle and
+multibody dynamics along straight-segment paths, not of wrapping.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pipeline.analyses.muscle_forward_dynamics import ELASTIC_INTEGRATOR, muscle_forward_dynamics
+from pipeline.errors import InputError
+from pipeline.multibody.constraints import ConstraintSet
+from pipeline.multibody.loads import Loads
+from pipeline.multibody.natural_coordinates import load_model
+from pipeline.musculoskeletal.activation_sources import ActivationSource
+from pipeline.musculoskeletal.muscle_set import load_muscle_set
+from pipeline.musculoskeletal.paths import MusclePaths
+from tests.conftest import ROBOTS
+
+GRAVITY = (0.0, -9.8066, 0.0)
+"""arm26.osim's gravity [m/s²] (its frames are OpenSim's, y up)."""
+
+DEFAULT_ACTIVATION = 0.05
+"""Thelen2003Muscle's default_activation, arm26's default state."""
+
+def arm26_elastic_run(times, settings=ELASTIC_INTEGRATOR):
+    """Our arm26 from its default state (shoulder and elbow at 0, at rest, activations 0.05, fibers in
+    equilibrium) driven by excitation 0.5 on all six muscles, elastic tendons, reported at ``times`` [s]."""
+    model = load_model(ROBOTS / "arm26" / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(ROBOTS / "arm26" / "muscles.toml"))
+    q0 = model.q_from_joint_angles({"r_shoulder_elev": 0.0, "r_elbow_flex": 0.0})
+    excitation = ActivationSource(tuple(paths.names), np.array([0.0]), np.full((1, 6), DEFAULT_ACTIVATION),
+                                  "excitation", np.full((1, 6), 0.5))
+    return muscle_forward_dynamics(ConstraintSet(model, []), paths, excitation, q0, np.zeros_like(q0), times,
+                                   loads=Loads(gravity=GRAVITY), settings=settings, tendon="elastic")
+
+
+def opensim_arm26_run(osim, duration, accuracy):
+    """(OpenSim's states table, the fibers of its default state after equilibrateMuscles [m]): arm26 with its wrap
+    objects inactive, a PrescribedController holding excitation 0.5 on every muscle, integrated by the Manager."""
+    model = osim.Model(str(ROBOTS / "arm26" / "arm26.osim"))
+    for b in range(model.getBodySet().getSize()):
+        wraps = model.getBodySet().get(b).getWrapObjectSet()
+        for k in range(wraps.getSize()):
+            wraps.get(k).set_active(False)
+    controller = osim.PrescribedController()
+    for i in range(model.getMuscles().getSize()):
+        controller.addActuator(model.getMuscles().get(i))
+        controller.prescribeControlForActuator(model.getMuscles().get(i).getName(), osim.Constant(0.5))
+    model.addController(controller)
+    state = model.initSystem()
+    model.equilibrateMuscles(state)
+    start = np.array([model.getMuscles().get(i).getFiberLength(state) for i in range(6)])
+    manager = osim.Manager(model)
+    manager.setIntegratorAccuracy(accuracy)
+    state.setTime(0.0)
+    manager.initialize(state)
+    manager.integrate(duration)
+    return manager.getStatesTable(), start
+
+
+def test_elastic_tendons_refuse_a_thesis_muscle_set():
+    model = load_model(ROBOTS / "verification_rig" / "rig.urdf")
+    paths = MusclePaths(model, load_muscle_set(ROBOTS / "verification_rig" / "muscles.toml"))
+    source = ActivationSource(tuple(paths.names), np.array([0.0]), np.full((1, len(paths.names)), 0.2))
+    q0 = model.q_from_joint_angles({})
+    with pytest.raises(InputError, match="thelen2003"):
+        muscle_forward_dynamics(ConstraintSet(model, []), paths, source, q0, np.zeros_like(q0), [0.0, 0.1],
+                                tendon="elastic")
+
+
+def test_fiber_velocity_reported_is_the_rate_of_the_integrated_fiber_length():
+    """The fibers move by the equilibrium velocity at the moving MTU: the reported dL/dt is the time derivative of
+    the integrated L (five-point central differences on 0.1 ms frames over the activation's rise, error O(h⁴); the
+    integrator held to 1e-10 and to 1 ms steps, so that its interpolation between steps does not dominate)."""
+    res = arm26_elastic_run(np.linspace(0.0, 0.05, 501),
+                            dataclasses.replace(ELASTIC_INTEGRATOR, rtol=1e-10, atol=1e-12, max_step=1e-3))
+    length, velocity, h = res.fibers.length, res.fibers.velocity, res.time[1] - res.time[0]
+    difference = (length[:-4] - 8.0 * length[1:-3] + 8.0 * length[3:-1] - length[4:]) / (12.0 * h)
+    assert np.ptp(length, axis=0).min() > 1e-3                          # [m]: every fiber moved
+    assert np.max(np.abs(difference - velocity[2:-2])) < 1e-4 * np.abs(velocity).max()
+
+
+def test_tendon_force_balances_the_fiber_force_at_every_frame():
+    res = arm26_elastic_run(np.linspace(0.0, 0.2, 21))
+    tendons = res.tendons
+    along = (tendons.active_fiber_force + tendons.passive_fiber_force) * np.cos(tendons.pennation_angle)
+    assert np.max(np.abs(tendons.tendon_force - along)) < 1e-6 * tendons.tendon_force.max()     # [N]
+    assert np.all(res.activation[1:, 0] > res.activation[:-1, 0])       # rising from 0.05 towards 0.5
+
+
+@pytest.fixture(scope="module")
+def arm26_against_opensim():
+    """(OpenSim's angles (n, 2) [rad] and fibers (n, 6) [m] at its output times, its initial fibers [m], our run
+    at those times) over 1 s."""
+    osim = pytest.importorskip("opensim")
+    table, start = opensim_arm26_run(osim, 1.0, 1e-10)
+    column = table.getDependentColumn
+    angles = np.column_stack([column(f"/jointset/{j}/{c}/value").to_numpy()
+                              for j, c in (("r_shoulder", "r_shoulder_elev"), ("r_elbow", "r_elbow_flex"))])
+    ours = arm26_elastic_run(np.array(table.getIndependentColumn()),
+                             dataclasses.replace(ELASTIC_INTEGRATOR, rtol=1e-9, atol=1e-11))
+    fibers = np.column_stack([column(f"/forceset/{m}/fiber_length").to_numpy() for m in ours.names])
+    return angles, fibers, start, ours
+
+
+def test_initial_fibers_are_opensims_equilibrated_default_state(arm26_against_opensim):
+    _, _, start, ours = arm26_against_opensim
+    assert ours.fibers.length[0] == pytest.approx(start, abs=1e-9)      # [m]
+
+
+def test_arm26_angles_follow_opensim_within_1e_6_rad_over_one_second(arm26_against_opensim):
+    """The aim is 1e-3 rad (benchmarks/forward_rig.py prints the errors over time)."""
+    angles, _, _, ours = arm26_against_opensim
+    assert np.ptp(angles[:, 0]) > 0.3 and np.ptp(angles[:, 1]) > 0.3    # [rad]: both joints swing
+    for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
+        assert np.max(np.abs(ours.angles[joint] - angles[:, k])) < 1e-6, joint
+
+
+def test_arm26_fibers_follow_opensim_within_1e_7_m_over_one_second(arm26_against_opensim):
+    """The aim is 1e-4 m."""
+    _, fibers, _, ours = arm26_against_opensim
+    assert np.max(np.abs(ours.fibers.length - fibers)) < 1e-7
