@@ -8,27 +8,49 @@ Timed: the integration with output at the study's frames (ours: muscle_forward_d
 per-frame muscle quantities; Pinocchio: solve_ivp on (θ, θ̇)), best of ``--repeat``, after the
 model, muscles and activation table are loaded. Prints ``name: value`` lines.
 
-    python benchmarks/forward_rig.py [--repeat 3] [--rtol 1e-10] [--max-step 0.005]
+With ``opensim`` importable, also arm26 (robots/arm26) with Thelen2003's elastic tendons beside OpenSim 4.6's
+Manager in the same run (tests/test_elastic_forward.py): 1 s from the default state at excitation 0.5 on all six
+muscles, OpenSim's wrap objects inactive (ours has no wrapping yet). Timed, medians of ``--repeat``: OpenSim's
+Manager at ``--arm26-accuracy`` and ours (``muscle_forward_dynamics(tendon="elastic")``) with LSODA
+(ELASTIC_INTEGRATOR) and DOP853 at ``--arm26-rtol``, each from its model loaded to the states at 0.1, 0.25, 0.5
+and 1 s; the errors there [rad, m] against OpenSim at accuracy 1e-10 (integrated interval by interval to those
+times).
+
+    python benchmarks/forward_rig.py [--repeat 3] [--rtol 1e-10] [--max-step 0.005] [--arm26-accuracy 1e-8]
+                                     [--arm26-rtol 1e-8]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.util
+import statistics
 import time
 from pathlib import Path
 
 import numpy as np
 
 from muscles import hill
-from pipeline.analyses.muscle_forward_dynamics import muscle_forward_dynamics
+from pipeline.analyses.muscle_forward_dynamics import ELASTIC_INTEGRATOR, muscle_forward_dynamics
+from pipeline.multibody.constraints import ConstraintSet
+from pipeline.multibody.loads import Loads
+from pipeline.multibody.natural_coordinates import load_model
 from pipeline.multibody.pinocchio_bridge import pinocchio_forward_dynamics
+from pipeline.musculoskeletal.activation_sources import ActivationSource
+from pipeline.musculoskeletal.muscle_set import load_muscle_set
+from pipeline.musculoskeletal.paths import MusclePaths
 from pipeline.studies.forward import build
 from pipeline.studies.study_file import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 
 STUDY = ROOT / "robots" / "verification_rig" / "cardioid.toml"
+
+ARM26 = ROOT / "robots" / "arm26"
+ARM26_TIMES = (0.1, 0.25, 0.5, 1.0)
+"""The times [s] at which arm26's states are compared."""
+ARM26_JOINTS = (("r_shoulder", "r_shoulder_elev"), ("r_elbow", "r_elbow_flex"))
 
 
 def line(name: str, value) -> None:
@@ -44,11 +66,86 @@ def best(fn, repeat):
     return min(times), out
 
 
+def opensim_arm26(osim, accuracy):
+    """OpenSim's arm26 (wrap objects inactive, excitation 0.5 on every muscle) from its default state with fibers
+    equilibrated, integrated by the Manager at ``accuracy`` interval by interval: (angles (4, 2) [rad], fibers (4, 6)
+    [m]) at :data:`ARM26_TIMES`."""
+    model = osim.Model(str(ARM26 / "arm26.osim"))
+    for b in range(model.getBodySet().getSize()):
+        wraps = model.getBodySet().get(b).getWrapObjectSet()
+        for k in range(wraps.getSize()):
+            wraps.get(k).set_active(False)
+    controller = osim.PrescribedController()
+    muscles = [model.getMuscles().get(i) for i in range(model.getMuscles().getSize())]
+    for muscle in muscles:
+        controller.addActuator(muscle)
+        controller.prescribeControlForActuator(muscle.getName(), osim.Constant(0.5))
+    model.addController(controller)
+    state = model.initSystem()
+    model.equilibrateMuscles(state)
+    manager = osim.Manager(model)
+    manager.setIntegratorAccuracy(accuracy)
+    state.setTime(0.0)
+    manager.initialize(state)
+    angles, fibers = [], []
+    coordinates = [model.getCoordinateSet().get(c) for _, c in ARM26_JOINTS]
+    for t in ARM26_TIMES:
+        state = manager.integrate(t)
+        angles.append([c.getValue(state) for c in coordinates])
+        fibers.append([osim.Muscle.safeDownCast(m).getFiberLength(state) for m in muscles])
+    return np.array(angles), np.array(fibers)
+
+
+def ours_arm26(settings):
+    """Ours on the same run, elastic tendons: (angles (4, 2) [rad], fibers (4, 6) [m], rhs evaluations)."""
+    model = load_model(ARM26 / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(ARM26 / "muscles.toml"))
+    q0 = model.q_from_joint_angles({c: 0.0 for _, c in ARM26_JOINTS})
+    excitation = ActivationSource(tuple(paths.names), np.array([0.0]), np.full((1, 6), 0.05), "excitation",
+                                  np.full((1, 6), 0.5))
+    res = muscle_forward_dynamics(ConstraintSet(model, []), paths, excitation, q0, np.zeros_like(q0),
+                                  np.array((0.0,) + ARM26_TIMES), loads=Loads(gravity=(0.0, -9.8066, 0.0)),
+                                  settings=settings, tendon="elastic")
+    return (np.column_stack([res.angles[c][1:] for _, c in ARM26_JOINTS]), res.fibers.length[1:],
+            res.n_evaluations)
+
+
+def arm26_lines(repeat, accuracy, rtol):
+    """The arm26 lines (module docstring)."""
+    import opensim as osim  # optional: only this part needs it
+
+    reference = opensim_arm26(osim, 1e-10)
+    runs = {"opensim": lambda: (*opensim_arm26(osim, accuracy), None)}
+    for method in ("LSODA", "DOP853"):
+        settings = dataclasses.replace(ELASTIC_INTEGRATOR, method=method, rtol=rtol, atol=1e-2 * rtol)
+        runs[f"ours_{method.lower()}"] = lambda settings=settings: ours_arm26(settings)
+    line("arm26_opensim_accuracy", accuracy)
+    line("arm26_ours_rtol", rtol)
+    walls = {}
+    for name, run in runs.items():
+        times, out = [], None
+        for _ in range(repeat):
+            start = time.perf_counter()
+            out = run()
+            times.append(time.perf_counter() - start)
+        walls[name] = statistics.median(times)
+        line(f"arm26_{name}_wall_s", walls[name])
+        if out[2] is not None:
+            line(f"arm26_{name}_rhs_evaluations", out[2])
+            line(f"arm26_{name}_wall_over_opensim", walls[name] / walls["opensim"])
+        for k, t in enumerate(ARM26_TIMES):
+            for j, (_, coordinate) in enumerate(ARM26_JOINTS):
+                line(f"arm26_{name}_{coordinate}_error_rad_at_{t:g}s", float(abs(out[0][k, j] - reference[0][k, j])))
+            line(f"arm26_{name}_max_fiber_error_m_at_{t:g}s", float(np.max(np.abs(out[1][k] - reference[1][k]))))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--rtol", type=float, default=None, help="override the study's rtol = atol")
     parser.add_argument("--max-step", type=float, default=None, help="override the study's max_step [s] (inf: none)")
+    parser.add_argument("--arm26-accuracy", type=float, default=1e-8, help="OpenSim's Manager accuracy on arm26")
+    parser.add_argument("--arm26-rtol", type=float, default=1e-8, help="our rtol on arm26 (atol = rtol/100)")
     args = parser.parse_args()
 
     study = load_study(STUDY)
@@ -92,6 +189,8 @@ def main() -> None:
     line("pinocchio_aba_sim_s_per_wall_s", span / t_pin)
     line("speed_ratio_natural_over_pinocchio", t_pin / t_ours)
     line("max_joint_angle_difference_rad", float(np.max(np.abs(res.angles["hinge"] - theta))))
+    if importlib.util.find_spec("opensim") is not None:
+        arm26_lines(args.repeat, args.arm26_accuracy, args.arm26_rtol)
 
 
 if __name__ == "__main__":
