@@ -180,14 +180,6 @@ def tendon_length(muscles: Thelen2003Arrays, fiber_length, mtu_length, *, check:
     return ml - L * np.cos(muscles.pennation_angle(L))
 
 
-def tendon_force(muscles: Thelen2003Arrays, fiber_length, mtu_length, *, check: bool = True):
-    """F_T = F0 f_T(ε) [N], ε = l_T/l_Ts − 1 with l_T of :func:`tendon_length`, at fiber lengths and MTU lengths
-    ``(..., n_muscles)`` [m]: the force the muscle pulls its path with."""
-    L, ml = _states("tendon_force", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length)
-    strain = (ml - L * np.cos(muscles.pennation_angle(L))) / muscles.tendon_length - 1.0
-    return muscles.F0 * _tendon_force_strain(strain, muscles.FmaxTendonStrain)
-
-
 def equilibrium_residual(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, fv=1.0, *,
                          check: bool = True):
     """(a f_L f_V + f_PE) F0 cos α − F0 f_T(ε) [N]: the fiber force along the tendon less the tendon force.
@@ -395,17 +387,29 @@ def fiber_velocity(muscles: Thelen2003Arrays, fiber_length, mtu_length, activati
     return _fiber_kinetics(muscles, *states)[0]
 
 
+def fiber_velocity_and_tendon_force(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, *,
+                                    check: bool = True):
+    """(dL/dt [m/s], F_T [N]): :func:`fiber_velocity` and the tendon force F0 f_T(ε) at the fiber length read as
+    OpenSim reads it (at least L_min), from one evaluation of the muscle: what the right-hand side of a forward
+    simulation needs (the fiber's state derivative and the force along the path). Arguments as
+    :func:`fiber_velocity`'s."""
+    states = _states("fiber_velocity_and_tendon_force", muscles, check, fiber_length=fiber_length,
+                     mtu_length=mtu_length, activation=activation)
+    kinetics = _fiber_kinetics(muscles, *states)
+    return kinetics[0], muscles.F0 * kinetics[5]
+
+
 def _fiber_kinetics(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation):
-    """(dL/dt [m/s], f_V [-], held, L clamped to L_min [m], a clamped [-]) of :func:`fiber_velocity`; ``held`` is
-    True where the fiber at L_min would shorten (velocity 0, f_V = 1 there, as OpenSim sets them)."""
+    """(dL/dt [m/s], f_V [-], held, L clamped to L_min [m], a clamped [-], f_T [-]) of :func:`fiber_velocity`;
+    ``held`` is True where the fiber at L_min would shorten (velocity 0, f_V = 1 there, as OpenSim sets them)."""
     L = fiber_length
     shortest = minimum_fiber_length(muscles.L0, muscles.pennation, muscles.maximum_pennation_angle)
     clamped = np.maximum(L, shortest)
     a = np.clip(activation, muscles.minimum_activation, 1.0)
-    fv = force_velocity_multiplier(muscles, clamped, mtu_length, a, check=False)
+    fv, f_T = _multiplier_and_tendon(muscles, clamped, mtu_length, a)
     v = muscles.Ldot0 * velocity_of_force(fv, a, muscles.Af, muscles.Flen, muscles.fv_linear_extrap_threshold)
     held = (L <= shortest) & (v <= 0.0)
-    return np.where(held, 0.0, v), np.where(held, 1.0, fv), held, clamped, a
+    return np.where(held, 0.0, v), np.where(held, 1.0, fv), held, clamped, a, f_T
 
 
 def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, *,
@@ -414,11 +418,16 @@ def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_lengt
     solved for f_V) at fiber lengths [m] > 0, MTU lengths [m] and activations a > 0 [-] (used as given)."""
     L, ml, a = _states("force_velocity_multiplier", muscles, check, fiber_length=fiber_length,
                        mtu_length=mtu_length, activation=activation)
+    return _multiplier_and_tendon(muscles, L, ml, a)[0]
+
+
+def _multiplier_and_tendon(muscles: Thelen2003Arrays, L, ml, a):
+    """(f_V [-] of :func:`force_velocity_multiplier`, f_T(ε) [-] of the tendon it balances)."""
     l_norm = L / muscles.L0
     cos = np.cos(muscles.pennation_angle(L))
     f_T = _tendon_force_strain((ml - L * cos) / muscles.tendon_length - 1.0, muscles.FmaxTendonStrain)
     active = f_T / cos - passive_force_length(l_norm, muscles.FmaxMuscleStrain, muscles.KshapePassive)
-    return active / (a * active_force_length(l_norm, muscles.KshapeActive))
+    return active / (a * active_force_length(l_norm, muscles.KshapeActive)), f_T
 
 
 def tendon_velocity(muscles: Thelen2003Arrays, fiber_length, fiber_velocity, mtu_rate, *, check: bool = True):
@@ -467,13 +476,13 @@ def muscle_analysis(muscles: Thelen2003Arrays, fiber_length, mtu_length, mtu_rat
     [m/s] and activations a [-], all broadcasting ``(..., n_muscles)`` (see :class:`MuscleAnalysis` for units)."""
     L, ml, rate, a = _states("muscle_analysis", muscles, check, fiber_length=fiber_length, mtu_length=mtu_length,
                              mtu_rate=mtu_rate, activation=activation)
-    v, fv, held, L, a = _fiber_kinetics(muscles, L, ml, a)
+    v, fv, held, L, a, f_T = _fiber_kinetics(muscles, L, ml, a)
     alpha = muscles.pennation_angle(L)
     l_T = ml - L * np.cos(alpha)
     strain = l_T / muscles.tendon_length - 1.0
     l_norm = L / muscles.L0
     active = np.where(held, 0.0, muscles.F0 * a * active_force_length(l_norm, muscles.KshapeActive) * fv)
-    tendon = muscles.F0 * _tendon_force_strain(strain, muscles.FmaxTendonStrain)
+    tendon = muscles.F0 * f_T
     return MuscleAnalysis(fiber_length=L, pennation_angle=alpha, tendon_length=l_T, tendon_strain=strain,
                           fiber_velocity=v, tendon_velocity=tendon_velocity(muscles, L, v, rate, check=False),
                           active_fiber_force=active,

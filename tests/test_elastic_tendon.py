@@ -314,6 +314,18 @@ def test_muscle_analysis_is_consistent_with_the_equilibrium_and_the_tendon():
     assert out.tendon_strain == pytest.approx(out.tendon_length / m.tendon_length - 1.0, rel=1e-14)
 
 
+def test_the_right_hand_side_pair_is_the_fiber_velocity_and_the_analysed_tendon_force():
+    rng = np.random.default_rng(11)
+    mtu = mtu_grid(MUSCLES, 40)
+    L = et.static_equilibrium(MUSCLES, mtu, 0.4).fiber_length * rng.uniform(0.9, 1.1, mtu.shape)
+    L[0, 0] = 0.5 * et.minimum_fiber_length(MUSCLES.L0, MUSCLES.pennation, MUSCLES.maximum_pennation_angle)[0]
+    a = rng.uniform(0.0, 1.0, mtu.shape)
+    velocity, tendon = et.fiber_velocity_and_tendon_force(MUSCLES, L, mtu, a)
+    analysis = et.muscle_analysis(MUSCLES, L, mtu, 0.0, a)
+    assert np.array_equal(velocity, et.fiber_velocity(MUSCLES, L, mtu, a))
+    assert np.array_equal(tendon, analysis.tendon_force)           # read at L_min below it, as OpenSim reads it
+
+
 def test_muscle_analysis_reports_no_active_force_from_a_fiber_held_at_its_minimum_length():
     m = ARM26_MUSCLES
     shortest = th.minimum_fiber_length(m.L0, m.pennation, m.maximum_pennation_angle)

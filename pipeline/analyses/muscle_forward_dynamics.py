@@ -271,9 +271,8 @@ class ElasticTendonMuscles:
         th, n = self.thelen, len(self.thelen.F0)
         kin = self.paths.kinematics(q[None], qd[None])
         L, a = z[:n], self.activations(t, z)
-        length = kin.length[0]
-        v = elastic_tendon.fiber_velocity(th, L, length, a, check=False)
-        g = -kin.gradient[0].T @ elastic_tendon.tendon_force(th, L, length, check=False)
+        v, tendon = elastic_tendon.fiber_velocity_and_tendon_force(th, L, kin.length[0], a, check=False)
+        g = -kin.gradient[0].T @ tendon
         if not self.excitation_driven:
             return g, v
         u = self.activation.held_excitation(t)
