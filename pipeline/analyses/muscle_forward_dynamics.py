@@ -31,11 +31,16 @@ the path the muscle's force in Eq. 3.57 (``g_muscle = −Σ_m ∂Lp_m/∂q F_T,m
 OpenSim's initial equilibrium at (q0, q̇0) (:func:`muscles.elastic_tendon.initial_equilibrium`). Driven by
 excitations (an ActivationSource of ``interpolation="excitation"``), the activations are states too, following
 each muscle's Thelen2003 first-order dynamics (:func:`muscles.thelen2003.activation_derivative`) from the source's
-a(t0) under its held excitation; driven by activations, a(t) is read from the source. The fiber equation is stiff
-(a stiff tendon in series with the fiber's force–velocity damping: time constants of milliseconds against the
-motion's tenths of a second), so a stiff-capable integrator is needed: LSODA (``IntegratorSettings(method=
-"LSODA")``), which switches between Adams and BDF as the stiffness asks, is what :data:`ELASTIC_INTEGRATOR` gives;
-DOP853 would be held to the fiber's stability limit. No fatigue and no energy balance with elastic tendons.
+a(t0) under its held excitation; driven by activations, a(t) is read from the source.
+The fiber equation can be stiff: its eigenvalues ∂(dL/dt)/∂L are −(tendon stiffness)/(the fiber's
+force–velocity damping), −40 to −400 s⁻¹ on arm26 (a = 0.01 … 1; time constants of 2.5–25 ms against the
+motion's tenths of a second) and far larger for a short stiff tendon, where an explicit method is held to its
+stability limit. So
+:data:`ELASTIC_INTEGRATOR` is LSODA, which switches between Adams and BDF (finite-difference Jacobian) as the
+stiffness asks, and works whatever the tendons. On arm26 at rtol 1e-8 the stiffness does not yet limit an
+explicit step: DOP853 takes 4109 evaluations for the 1 s of benchmarks/forward_rig.py, LSODA 11066 (its lower
+order and its Jacobians), so DOP853 is the faster choice there (``IntegratorSettings(method="DOP853")``).
+No fatigue and no energy balance with elastic tendons.
 
 Energy (:class:`MuscleForwardResult`): ``E = ½ q̇ᵀ M q̇ − g_gᵀ q − Σ F_load·r_load
 + Σ_m cos²α_m U(L_m)`` with ``U(L) = ∫_{L0}^{L} F_PE`` (gravity, constant point loads and the
@@ -230,7 +235,8 @@ TENDONS = ("rigid", "elastic")
 """The tendon models of :func:`muscle_forward_dynamics`: the thesis's rigid tendon, Thelen2003's elastic one."""
 
 ELASTIC_INTEGRATOR = IntegratorSettings(method="LSODA", rtol=1e-8, atol=1e-10)
-"""The integrator settings for elastic tendons: LSODA, stiff-capable (module docstring)."""
+"""The integrator settings for elastic tendons: LSODA, stiff-capable whatever the tendons (module docstring; on
+arm26 DOP853 is faster)."""
 
 
 @dataclass(frozen=True)
