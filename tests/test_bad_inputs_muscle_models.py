@@ -53,3 +53,23 @@ def test_a_forward_study_refuses_a_thelen2003_set(workspace):
     result = workspace.run("run", rig / "cardioid.toml", "--out", workspace.root / "out")
     result.refused(2, "cardioid.toml", "muscles", "thelen2003", 'model = "thesis"')
     workspace.unchanged()
+
+
+def test_elastic_tendons_refuse_a_thesis_muscle_set(workspace):
+    rig = workspace.robot("verification_rig")
+    workspace.edit(rig / "cardioid.toml", 'muscles = "muscles.toml"', 'muscles = "muscles.toml"\ntendon = "elastic"')
+    result = workspace.run("run", rig / "cardioid.toml", "--out", workspace.root / "out")
+    result.refused(2, "cardioid.toml", "tendon", "Thelen2003", 'model = "thelen2003"')
+    workspace.unchanged()
+
+
+@pytest.mark.parametrize("edit, item", [
+    (("[integrator]", "[fatigue]\nenabled = true\n\n[integrator]"), "fatigue.enabled"),
+    (("initial = 0.05", "initial = 0.05\ntau_rise = 0.01"), "activations.tau_rise"),
+])
+def test_elastic_tendons_refuse_what_they_do_not_model(workspace, edit, item):
+    arm = workspace.robot("arm26")
+    workspace.edit(arm / "forward_elastic.toml", *edit)
+    result = workspace.run("run", arm / "forward_elastic.toml", "--out", workspace.root / "out")
+    result.refused(2, "forward_elastic.toml", item, "elastic tendons")
+    workspace.unchanged()

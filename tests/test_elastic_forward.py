@@ -13,12 +13,16 @@ import pytest
 
 from pipeline.analyses.muscle_forward_dynamics import ELASTIC_INTEGRATOR, muscle_forward_dynamics
 from pipeline.errors import InputError
+from pipeline.io.results_folder import output_folder
+from pipeline.io.tables import read_table
 from pipeline.multibody.constraints import ConstraintSet
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import load_model
 from pipeline.musculoskeletal.activation_sources import ActivationSource
 from pipeline.musculoskeletal.muscle_set import load_muscle_set
 from pipeline.musculoskeletal.paths import MusclePaths
+from pipeline.studies import run_study
+from pipeline.studies.study_file import load_study
 from tests.conftest import ROBOTS
 
 GRAVITY = (0.0, -9.8066, 0.0)
@@ -125,3 +129,20 @@ def test_arm26_fibers_follow_opensim_within_1e_7_m_over_one_second(arm26_against
     """The aim is 1e-4 m."""
     _, fibers, _, ours = arm26_against_opensim
     assert np.max(np.abs(ours.fibers.length - fibers)) < 1e-7
+
+
+def test_the_arm26_study_runs_the_elastic_tendons_and_writes_the_tendon_strain(tmp_path):
+    """robots/arm26/forward_elastic.toml: the run of this module through a study file, its muscles table holding
+    the MuscleAnalysis quantities (tendon strain among them)."""
+    study = load_study(ROBOTS / "arm26" / "forward_elastic.toml")
+    with output_folder(tmp_path / "out") as folder:
+        summary = run_study(study, folder)
+    table = read_table(tmp_path / "out" / "muscles.csv")
+    ours = arm26_elastic_run(np.linspace(0.0, 1.0, 101), study.integrator)
+    assert summary["tendon"] == "elastic"
+    for joint in ("r_shoulder_elev", "r_elbow_flex"):
+        assert summary[f"{joint}_final_rad"] == pytest.approx(ours.angles[joint][-1], abs=1e-12)
+    for m, name in enumerate(ours.names):
+        assert np.allclose(table[f"{name}.tendon_strain"], ours.tendons.tendon_strain[:, m], rtol=0, atol=1e-12)
+        assert np.allclose(table[f"{name}.length"], ours.tendons.fiber_length[:, m], rtol=0, atol=1e-12)
+    assert np.min([table[f"{name}.tendon_strain"].max() for name in ours.names]) > 0.0     # every tendon stretched

@@ -72,7 +72,7 @@ from pipeline.multibody.kinematics import DriverMotion
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import Model
 from pipeline.musculoskeletal.activation_sources import ActivationSource
-from pipeline.musculoskeletal.fibers import FiberState, fiber_state
+from pipeline.musculoskeletal.fibers import TENDONS, FiberState, fiber_state
 from pipeline.musculoskeletal.paths import MusclePaths
 
 # ---------------------------------------------------------------------------
@@ -231,9 +231,6 @@ def muscle_generalized_force(paths: MusclePaths, arrays: MuscleArrays, activatio
     return g
 
 
-TENDONS = ("rigid", "elastic")
-"""The tendon models of :func:`muscle_forward_dynamics`: the thesis's rigid tendon, Thelen2003's elastic one."""
-
 ELASTIC_INTEGRATOR = IntegratorSettings(method="LSODA", rtol=1e-8, atol=1e-10)
 """The integrator settings for elastic tendons: LSODA, stiff-capable whatever the tendons (module docstring; on
 arm26 DOP853 is faster)."""
@@ -367,8 +364,9 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
         Energy is accounted only without the last three (they do work it does not track).
         settings: the integrator's :class:`pipeline.multibody.forward_dynamics.IntegratorSettings` (elastic
             tendons want a stiff-capable method: :data:`ELASTIC_INTEGRATOR`).
-        tendon: one of :data:`TENDONS`: "rigid" (default, the thesis's), or "elastic" (a ``thelen2003`` muscle set
-            only, without fatigue; the module docstring).
+        tendon: one of :data:`pipeline.musculoskeletal.fibers.TENDONS`: "rigid" (default, the thesis's), or
+            "elastic" (a ``thelen2003`` muscle set only, fresh muscles (no ``fatigue`` or a fresh one); the module
+            docstring).
     """
     model = constraints.model
     params = paths.muscle_set.parameters
@@ -386,7 +384,7 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
         if paths.muscle_set.model != "thelen2003":
             raise InputError(f"elastic tendons are Thelen2003's: the muscle set's model is "
                              f"{paths.muscle_set.model!r}", item="tendon", fix='use a "thelen2003" muscle set')
-        if fatigue is not None or not physiological:
+        if (fatigue is not None and np.any(fatigue.rc != 1.0)) or not physiological:
             raise InputError("elastic tendons are simulated without fatigue and with the muscles' physiology",
                              item="tendon", fix="turn fatigue off and physiological on, or use rigid tendons")
         elastic = ElasticTendonMuscles(paths, paths.muscle_set.thelen2003_arrays(), activation)

@@ -35,6 +35,10 @@ SEMANTICS = ("thesis", "opensim")
 """How a muscle enters the frame problem: the thesis's (passive and active forces), OpenSim's static
 optimisation (active force at full activation only, along the tendon)."""
 
+TENDONS = ("rigid", "elastic")
+"""The tendon models of forward dynamics: the thesis's rigid tendon, Thelen2003's elastic one (a ``thelen2003``
+muscle set; :mod:`muscles.elastic_tendon`)."""
+
 
 @dataclass(frozen=True)
 class FiberState:

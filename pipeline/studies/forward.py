@@ -151,6 +151,24 @@ def _activation_source(study: ForwardSettings, names) -> ActivationSource:
     return ActivationSource.from_excitations(names, time, values, spec.tau_rise, spec.tau_fall, spec.initial)
 
 
+def _check_elastic_tendons(study: ForwardSettings, muscle_set) -> None:
+    """Elastic tendons are Thelen2003's, without fatigue or the cardioid, with each muscle's own activation
+    dynamics: refuse what does not fit (one line naming the key)."""
+    if muscle_set.model != "thelen2003":
+        raise study.error("tendon", f"elastic tendons are Thelen2003's; the muscle set's model is "
+                          f"'{muscle_set.model}'",
+                          fix='use a muscle set with model = "thelen2003", or tendon = "rigid"')
+    for name, given in (("fatigue.enabled", study.fatigue.enabled), ("cardioid", study.cardioid is not None),
+                        ("physiological", not study.physiological)):
+        if given:
+            raise study.error(name, "is not available with elastic tendons", fix=f"remove '{name}' or use rigid "
+                              "tendons")
+    for name in ("tau_rise", "tau_fall"):
+        if name in study.document.get("activations", {}):
+            raise study.error(f"activations.{name}", "with elastic tendons each Thelen2003 muscle has its own "
+                              "activation time constants (the muscle set's)", fix=f"remove '{name}'")
+
+
 def build(study: ForwardSettings) -> ForwardSetup:
     """Model, constraints, paths, muscles, activations, fatigue, loads and the initial state (validated); a round
     trip's from its inverse study (:func:`build_round_trip`)."""
@@ -162,9 +180,12 @@ def build(study: ForwardSettings) -> ForwardSetup:
         raise study.error("urdf", "forward studies need a fixed base",
                           fix="use a URDF whose root link is ground (no floating joint)")
     muscle_set = load_muscle_set(study.muscles)
-    if muscle_set.model != "thesis":     # forward dynamics has the thesis's muscle model only
-        raise study.error("muscles", f"the muscle set's model is '{muscle_set.model}'; forward studies use the "
-                          "thesis's muscle model", fix='use a muscle set with model = "thesis"')
+    if study.tendon == "elastic":
+        _check_elastic_tendons(study, muscle_set)
+    elif muscle_set.model != "thesis":     # rigid tendons: the thesis's muscle model only
+        raise study.error("muscles", f"the muscle set's model is '{muscle_set.model}'; forward studies with rigid "
+                          "tendons use the thesis's muscle model",
+                          fix='use a muscle set with model = "thesis", or tendon = "elastic"')
     paths = MusclePaths(model, muscle_set)
     times = frame_times(study, bytes_per_frame=frame_bytes(model.n_q, len(muscle_set)))
     source = _activation_source(study, muscle_set.names)
@@ -308,7 +329,8 @@ def solve(study: ForwardSettings, setup: ForwardSetup) -> MuscleForwardResult:
     try:
         res = muscle_forward_dynamics(setup.cs, setup.paths, setup.activation, setup.q0, setup.qd0, setup.times,
                                       loads=setup.loads, fatigue=setup.fatigue,
-                                      physiological=setup.physiological, settings=study.integrator, **driven)
+                                      physiological=setup.physiological, settings=study.integrator,
+                                      tendon=study.tendon, **driven)
     except RuntimeError as exc:
         raise SolverFailure(f"{study.file}: integrator: {exc} (check the activations and the initial state, "
                             "or change [integrator] method, rtol or atol)") from None
@@ -416,6 +438,7 @@ def run(study: ForwardSettings, out: Path) -> dict:
         "activation_kind": kind,
         "interpolation": interpolation,
         "physiological": setup.physiological,
+        "tendon": study.tendon,
         "fatigue": fatigued,
         "ceiling": ceiling,
         "integrator": study.integrator.method,

@@ -20,7 +20,7 @@ from pipeline.errors import InputError, check_name
 from pipeline.multibody.forward_dynamics import IntegratorSettings
 from pipeline.musculoskeletal.activation_dynamics import DEFAULT_TAU_FALL, DEFAULT_TAU_RISE
 from pipeline.musculoskeletal.activation_sources import INTERPOLATIONS
-from pipeline.musculoskeletal.fibers import SEMANTICS
+from pipeline.musculoskeletal.fibers import SEMANTICS, TENDONS
 from pipeline.musculoskeletal.muscle_set import fiber_types_from_spec
 from pipeline.optimization.frame_problem import COSTS
 from pipeline.studies.schema import declare_fields, key, reference
@@ -384,8 +384,8 @@ class InverseRunSettings:
             raise InputError(f"must be after start = {self.start}, got {self.end}", item="end")
 
 
-FROM_THE_INVERSE_STUDY = ("urdf", "muscles", "gravity", "physiological", "time", "activations", "initial", "load",
-                          "fatigue")
+FROM_THE_INVERSE_STUDY = ("urdf", "muscles", "gravity", "physiological", "tendon", "time", "activations", "initial",
+                          "load", "fatigue")
 """The keys of a forward study that a round trip (``[inverse]``) takes from the inverse study and its run."""
 
 
@@ -399,6 +399,10 @@ class ForwardSettings(StudySettings):
     muscles: Path | None = key("the muscle set", None, default_text="**required** without [inverse]")
     gravity: Vector3 = key("gravity, in ground", (0.0, 0.0, -9.81), unit="m/s²")
     physiological: bool = key("false: F̂_CE = F0 and F_PE = 0 (ideal force generators)", True)
+    tendon: str = key('"rigid": the thesis\'s rigid tendons; "elastic": Thelen2003\'s elastic tendons, the fiber '
+                      "lengths integrated with the motion from OpenSim's initial equilibrium and, with excitations, "
+                      "each muscle's Thelen2003 activation dynamics (a thelen2003 muscle set, no fatigue, no "
+                      "cardioid)", "rigid", choices=TENDONS)
     time: TimeSettings | None = key("the output frames", None, default_text="**required** without [inverse]")
     activations: ActivationSettings | None = key("the prescribed activations", None,
                                                  default_text="**required** without [inverse]")

@@ -47,6 +47,7 @@ MUSCLE_QUANTITIES = {
     "path_length": ("m", "musculotendon (path) length Lp"),
     "tendon_length": ("m", "tendon length Lp - L cos(pennation) (rigid tendon: the tendon slack length)"),
     "pennation": ("rad", "pennation angle (thesis: constant; thelen2003: fixed-width, asin(L0 sin(alpha0) / L))"),
+    "tendon_strain": ("-", "tendon strain l_T / l_Ts - 1 (elastic tendons only)"),
 }
 
 
@@ -62,7 +63,8 @@ def muscle_table(title: str, result, names, n: int | None = None) -> Table:
               "force": result.force, "fhat_ce": fib.fhat_ce, "f_ce": result.f_ce, "f_pe": fib.f_pe,
               "tendon_force": result.force * fib.transmission, "path_length": fib.path_length,
               "tendon_length": fib.tendon_length, "pennation": fib.pennation,
-              "MA": result.MA, "MR": result.MR, "MF": result.MF, "RC": result.rc}
+              "MA": result.MA, "MR": result.MR, "MF": result.MF, "RC": result.rc,
+              "tendon_strain": None if getattr(result, "tendons", None) is None else result.tendons.tendon_strain}
     columns = {"time": np.asarray(result.time[:n], float)}
     units = {"time": "s"}
     desc = {"time": "time"}
