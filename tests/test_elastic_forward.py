@@ -11,7 +11,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pipeline.analyses.muscle_forward_dynamics import ELASTIC_INTEGRATOR, muscle_forward_dynamics
+from pipeline.analyses.muscle_forward_dynamics import (
+    ELASTIC_INTEGRATOR,
+    ElasticTendonMuscles,
+    muscle_forward_dynamics,
+)
 from pipeline.errors import InputError
 from pipeline.io.results_folder import output_folder
 from pipeline.io.tables import read_table
@@ -95,6 +99,22 @@ def test_tendon_force_balances_the_fiber_force_at_every_frame():
     along = (tendons.active_fiber_force + tendons.passive_fiber_force) * np.cos(tendons.pennation_angle)
     assert np.max(np.abs(tendons.tendon_force - along)) < 1e-6 * tendons.tendon_force.max()     # [N]
     assert np.all(res.activation[1:, 0] > res.activation[:-1, 0])       # rising from 0.05 towards 0.5
+
+
+def test_an_excitation_below_the_floor_holds_the_activation_at_the_floor():
+    """OpenSim clamps the excitation to [minimum_activation, 1]: u = 0 leaves an activation at the floor there
+    (unclamped, it would drive the state below the floor and delay a later rise)."""
+    model = load_model(ROBOTS / "arm26" / "arm26.urdf")
+    muscle_set = load_muscle_set(ROBOTS / "arm26" / "muscles.toml")
+    thelen = muscle_set.thelen2003_arrays()
+    paths = MusclePaths(model, muscle_set)
+    rest = ActivationSource(tuple(paths.names), np.array([0.0]), np.zeros((1, 6)), "excitation", np.zeros((1, 6)))
+    q0 = model.q_from_joint_angles({"r_shoulder_elev": 0.0, "r_elbow_flex": 0.0})
+    muscles = ElasticTendonMuscles(paths, thelen, rest)
+    z = muscles.initial_states(0.0, q0, np.zeros_like(q0))
+    assert np.array_equal(z[6:], thelen.minimum_activation)             # a(t0) = 0 is read at the floor
+    _, rates = muscles.forces(0.0, q0, np.zeros_like(q0), z)
+    assert np.array_equal(rates[6:], np.zeros(6))
 
 
 @pytest.fixture(scope="module")

@@ -31,7 +31,8 @@ the path the muscle's force in Eq. 3.57 (``g_muscle = −Σ_m ∂Lp_m/∂q F_T,m
 OpenSim's initial equilibrium at (q0, q̇0) (:func:`muscles.elastic_tendon.initial_equilibrium`). Driven by
 excitations (an ActivationSource of ``interpolation="excitation"``), the activations are states too, following
 each muscle's Thelen2003 first-order dynamics (:func:`muscles.thelen2003.activation_derivative`) from the source's
-a(t0) under its held excitation; driven by activations, a(t) is read from the source.
+a(t0) under its held excitation, clamped to [minimum_activation, 1] as OpenSim's
+``MuscleFirstOrderActivationDynamicModel`` clamps it; driven by activations, a(t) is read from the source.
 The fiber equation can be stiff: its eigenvalues ∂(dL/dt)/∂L are −(tendon stiffness)/(the fiber's
 force–velocity damping), −40 to −400 s⁻¹ on arm26 (a = 0.01 … 1; time constants of 2.5–25 ms against the
 motion's tenths of a second) and far larger for a short stiff tendon, where an explicit method is held to its
@@ -278,7 +279,7 @@ class ElasticTendonMuscles:
         g = -kin.gradient[0].T @ tendon
         if not self.excitation_driven:
             return g, v
-        u = self.activation.held_excitation(t)
+        u = np.clip(self.activation.held_excitation(t), th.minimum_activation, 1.0)     # as OpenSim clamps it
         da = thelen2003.activation_derivative(a, u, th.activation_time_constant, th.deactivation_time_constant,
                                               th.minimum_activation)
         return g, np.concatenate([v, da])
