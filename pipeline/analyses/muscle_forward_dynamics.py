@@ -180,8 +180,9 @@ class MuscleForwardResult:
         f_ce = a·RC·F̂_CE, force = F_PE + F_CE (n, n_m) [N];
         path_points: per muscle, per frame, the (k, 3) path points [m] (for playback);
         drift_position, drift_velocity (n,): max |Φ| and max |Φq q̇ − ν|;
-        energy (n,) [J] (None if a load is not conservative), active_work (n,) [J] done by the
-        contractile elements; energy_error = max |E − E(0) − W| [J] (None without energy);
+        energy (n,) [J] (None if a load is not conservative or the tendons are elastic), active_work (n,) [J]
+        done by the contractile elements (NaN with elastic tendons: not accounted); energy_error =
+        max |E − E(0) − W| [J] (None without energy);
         n_evaluations: right-hand-side evaluations of the integrator;
         tendons: with elastic tendons, the :class:`muscles.elastic_tendon.MuscleAnalysis` quantities at the frames
             (fiber and tendon lengths, strain, velocities, active and passive fiber forces, tendon force); None with
