@@ -26,7 +26,7 @@ import shlex
 import signal
 import sys
 import warnings
-from contextlib import contextmanager, suppress
+from contextlib import suppress
 from pathlib import Path
 
 from pipeline import __version__, progress
@@ -37,6 +37,7 @@ from pipeline.errors import (
     InputError,
     SolverFailure,
     show_warning,
+    terminations_handled_by,
 )
 from pipeline.io.results_folder import discard_unfinished
 
@@ -191,9 +192,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_TERMINATIONS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
-
-
 def _end_at_once(signum, frame):
     """End the command on a termination signal: remove what it was writing
     (:func:`pipeline.io.results_folder.discard_unfinished`), say so in one line and exit with 128 +
@@ -208,24 +206,6 @@ def _end_at_once(signum, frame):
     os._exit(128 + signum)
 
 
-@contextmanager
-def _terminations_end_at_once(enabled: bool):
-    """Inside the block, SIGINT, SIGTERM and SIGHUP end the command by :func:`_end_at_once` (if
-    ``enabled``, and in the main thread: elsewhere Python cannot take signals and they keep their
-    handlers). A signal the command was started to ignore stays ignored (``nohup`` ignores SIGHUP, a
-    shell ignores SIGINT for a job it puts in the background)."""
-    try:
-        previous = {s: signal.signal(s, _end_at_once) for s in _TERMINATIONS
-                    if enabled and signal.getsignal(s) is not signal.SIG_IGN}
-    except ValueError:           # not the main thread
-        previous = {}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run one command line; the exit code (:mod:`pipeline.errors`): 0 done, 2 bad input, 3 solver
     failure, 128 + the signal's number when interrupted (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP; ``view``
@@ -236,7 +216,8 @@ def main(argv: list[str] | None = None) -> int:
     args.command_line = shlex.join(["python", "-m", "pipeline", *argv])
     progress.set_quiet(args.quiet)
     try:
-        with warnings.catch_warnings(), _terminations_end_at_once(not getattr(args, "handles_interrupts", False)):
+        at_once = not getattr(args, "handles_interrupts", False)      # sweep and view handle their own
+        with warnings.catch_warnings(), terminations_handled_by(_end_at_once, at_once):
             warnings.showwarning = show_warning        # an InputWarning is one line on stderr
             return args.handler(args)
     except InputError as exc:

@@ -15,8 +15,11 @@ solvers failed on a frame writes its folder with the frames before it and ``stat
 
 from __future__ import annotations
 
+import signal
 import sys
 import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -88,6 +91,27 @@ reason; a forward run whose integration failed wrote nothing."""
 EXIT_INTERRUPTED = 130
 """Interrupted by Ctrl-C (SIGINT, 128 + 2): nothing was written. SIGTERM and SIGHUP end a command the
 same way, with 128 + their number (143, 129), as a shell reports a signal."""
+
+TERMINATIONS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
+"""The signals that end a command: Ctrl-C, a kill, a closed terminal."""
+
+
+@contextmanager
+def terminations_handled_by(handler: Callable, enabled: bool = True) -> Iterator[None]:
+    """Inside the block, :data:`TERMINATIONS` call ``handler(signum, frame)`` (if ``enabled``, and in
+    the main thread: elsewhere Python cannot take signals and they keep their handlers); the previous
+    handlers come back after it. A signal the command was started to ignore stays ignored (``nohup``
+    ignores SIGHUP, a shell ignores SIGINT for a job it puts in the background)."""
+    try:
+        previous = {s: signal.signal(s, handler) for s in TERMINATIONS
+                    if enabled and signal.getsignal(s) is not signal.SIG_IGN}
+    except ValueError:           # not the main thread
+        previous = {}
+    try:
+        yield
+    finally:
+        for s, old_handler in previous.items():
+            signal.signal(s, old_handler)
 
 
 def require_file(path: str | Path, what: str, suffixes: tuple[str, ...] = ()) -> Path:

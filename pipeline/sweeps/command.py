@@ -30,7 +30,7 @@ from dask.distributed import Client, LocalCluster, as_completed
 
 from pipeline import progress
 from pipeline.blas_threads import blas_thread_limit
-from pipeline.errors import InputError
+from pipeline.errors import InputError, terminations_handled_by
 from pipeline.io.tables import one_line
 from pipeline.sweeps.sweep_file import load_sweep
 from pipeline.sweeps.sweep_folder import SweepFolder
@@ -49,8 +49,6 @@ NO_DASHBOARD = {"dashboard_address": ":0", "scheduler_kwargs": {"dashboard": Fal
 """A local cluster without a dashboard, its scheduler's HTTP server on a free port (Dask's default 8787,
 taken by another cluster, gives a warning on stderr)."""
 
-_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
-
 
 class SweepInterrupted(BaseException):
     """A termination signal arrived: the sweep stops, its table kept."""
@@ -62,21 +60,6 @@ class SweepInterrupted(BaseException):
 
 def _interrupt(signum, frame):
     raise SweepInterrupted(signum)
-
-
-@contextmanager
-def _signals_stop_the_sweep():
-    """Inside the block, SIGINT, SIGTERM and SIGHUP raise :class:`SweepInterrupted` (main thread only; a
-    signal the command was started to ignore stays ignored)."""
-    try:
-        previous = {s: signal.signal(s, _interrupt) for s in _SIGNALS if signal.getsignal(s) is not signal.SIG_IGN}
-    except ValueError:               # not the main thread
-        previous = {}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
 
 
 def available_cores() -> int:
@@ -162,7 +145,7 @@ def run_sweep(sweep_file: str | Path, out: str | Path, *, workers: int | None = 
     folder = SweepFolder.open(out, plan, overwrite=overwrite, command=command)
     todo = [v for v in plan.variants if v.id not in folder.done]
     n_workers = 0
-    with _signals_stop_the_sweep():
+    with terminations_handled_by(_interrupt):
         try:
             if todo:
                 with dask_client(scheduler, workers) as client:
