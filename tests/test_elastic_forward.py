@@ -1,9 +1,10 @@
 """Forward dynamics with Thelen2003's elastic tendons (pipeline/analyses/muscle_forward_dynamics.py,
 ``tendon="elastic"``): the fiber states integrated with the multibody state, and OpenSim 4.6's Manager on arm26.
 
-OpenSim's arm26 wraps TRIlong, TRIlat, TRImed, BIClong and BRA over cylinders and ellipsoids; our arm26 has no
-wrapping (robots/arm26/README.md), so OpenSim's wrap objects are made inactive here: the check is of the muscle and
-multibody dynamics along straight-segment paths, not of wrapping.
+OpenSim's arm26 wraps TRIlong, TRIlat, TRImed, BIClong and BRA over cylinders and ellipsoids; robots/arm26/muscles.toml
+is imported with --drop-wrap, so OpenSim's wrap objects are made inactive here: the check is of the muscle and
+multibody dynamics along straight-segment paths, not of wrapping (tests/test_elastic_forward_wrapped.py has the run
+with the wrap objects, muscles_wrapped.toml).
 """
 
 import dataclasses

@@ -111,3 +111,8 @@ def test_shoulder_ellipsoid_matches_opensim_over_the_shoulder_range(imported):
     assert np.max(np.abs(kin.length[:, 0] - expected[:, 0])) < 1e-4
     for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
         assert np.max(np.abs(paths.moment_arms(q, joint, kin)[:, 0] - expected[:, 1 + k])) < 5e-4, joint
+
+
+def test_committed_wrapped_arm26_muscle_set_is_what_the_command_writes(imported):
+    """robots/arm26/muscles_wrapped.toml (robots/arm26/README.md gives the command; its URDF is arm26.urdf's)."""
+    assert (ROBOTS / "arm26" / "muscles_wrapped.toml").read_text() == (imported / "muscles.toml").read_text()
