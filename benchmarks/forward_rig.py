@@ -10,11 +10,12 @@ model, muscles and activation table are loaded. Prints ``name: value`` lines.
 
 With ``opensim`` importable, also arm26 (robots/arm26) with Thelen2003's elastic tendons beside OpenSim 4.6's
 Manager in the same run (tests/test_elastic_forward.py): 1 s from the default state at excitation 0.5 on all six
-muscles, OpenSim's wrap objects inactive (ours has no wrapping yet). Timed, medians of ``--repeat``: OpenSim's
+muscles, OpenSim's wrap objects inactive (muscles.toml has none). Timed, medians of ``--repeat``: OpenSim's
 Manager at ``--arm26-accuracy`` and ours (``muscle_forward_dynamics(tendon="elastic")``) with LSODA
 (ELASTIC_INTEGRATOR) and DOP853 at ``--arm26-rtol``, each from its model loaded to the states at 0.1, 0.25, 0.5
 and 1 s; the errors there [rad, m] against OpenSim at accuracy 1e-10 (integrated interval by interval to those
-times).
+times). Then the same run with the wrap objects active on both sides (``arm26_wrapped_*`` lines: OpenSim's arm26.osim
+as it is, our muscles_wrapped.toml; tests/test_elastic_forward_wrapped.py), ours with DOP853 only.
 
     python benchmarks/forward_rig.py [--repeat 3] [--rtol 1e-10] [--max-step 0.005] [--arm26-accuracy 1e-8]
                                      [--arm26-rtol 1e-8]
@@ -66,15 +67,15 @@ def best(fn, repeat):
     return min(times), out
 
 
-def opensim_arm26(osim, accuracy):
-    """OpenSim's arm26 (wrap objects inactive, excitation 0.5 on every muscle) from its default state with fibers
-    equilibrated, integrated by the Manager at ``accuracy`` interval by interval: (angles (4, 2) [rad], fibers (4, 6)
-    [m]) at :data:`ARM26_TIMES`."""
+def opensim_arm26(osim, accuracy, wrapped=False):
+    """OpenSim's arm26 (wrap objects inactive unless ``wrapped``, excitation 0.5 on every muscle) from its default
+    state with fibers equilibrated, integrated by the Manager at ``accuracy`` interval by interval: (angles (4, 2)
+    [rad], fibers (4, 6) [m]) at :data:`ARM26_TIMES`."""
     model = osim.Model(str(ARM26 / "arm26.osim"))
     for b in range(model.getBodySet().getSize()):
         wraps = model.getBodySet().get(b).getWrapObjectSet()
         for k in range(wraps.getSize()):
-            wraps.get(k).set_active(False)
+            wraps.get(k).set_active(wrapped)
     controller = osim.PrescribedController()
     muscles = [model.getMuscles().get(i) for i in range(model.getMuscles().getSize())]
     for muscle in muscles:
@@ -96,10 +97,11 @@ def opensim_arm26(osim, accuracy):
     return np.array(angles), np.array(fibers)
 
 
-def ours_arm26(settings):
-    """Ours on the same run, elastic tendons: (angles (4, 2) [rad], fibers (4, 6) [m], rhs evaluations)."""
+def ours_arm26(settings, muscles="muscles.toml"):
+    """Ours on the same run with the muscle set ``muscles``, elastic tendons: (angles (4, 2) [rad], fibers (4, 6) [m],
+    rhs evaluations)."""
     model = load_model(ARM26 / "arm26.urdf")
-    paths = MusclePaths(model, load_muscle_set(ARM26 / "muscles.toml"))
+    paths = MusclePaths(model, load_muscle_set(ARM26 / muscles))
     q0 = model.q_from_joint_angles({c: 0.0 for _, c in ARM26_JOINTS})
     excitation = ActivationSource(tuple(paths.names), np.array([0.0]), np.full((1, 6), 0.05), "excitation",
                                   np.full((1, 6), 0.5))
@@ -110,17 +112,18 @@ def ours_arm26(settings):
             res.n_evaluations)
 
 
-def arm26_lines(repeat, accuracy, rtol):
-    """The arm26 lines (module docstring)."""
+def arm26_lines(repeat, accuracy, rtol, wrapped=False):
+    """The arm26 lines (module docstring), ``arm26_wrapped_*`` with the wrap objects."""
     import opensim as osim  # optional: only this part needs it
 
-    reference = opensim_arm26(osim, 1e-10)
-    runs = {"opensim": lambda: (*opensim_arm26(osim, accuracy), None)}
-    for method in ("LSODA", "DOP853"):
+    prefix, muscles = ("arm26_wrapped", "muscles_wrapped.toml") if wrapped else ("arm26", "muscles.toml")
+    reference = opensim_arm26(osim, 1e-10, wrapped)
+    runs = {"opensim": lambda: (*opensim_arm26(osim, accuracy, wrapped), None)}
+    for method in ("DOP853",) if wrapped else ("LSODA", "DOP853"):
         settings = dataclasses.replace(ELASTIC_INTEGRATOR, method=method, rtol=rtol, atol=1e-2 * rtol)
-        runs[f"ours_{method.lower()}"] = lambda settings=settings: ours_arm26(settings)
-    line("arm26_opensim_accuracy", accuracy)
-    line("arm26_ours_rtol", rtol)
+        runs[f"ours_{method.lower()}"] = lambda settings=settings: ours_arm26(settings, muscles)
+    line(f"{prefix}_opensim_accuracy", accuracy)
+    line(f"{prefix}_ours_rtol", rtol)
     walls = {}
     for name, run in runs.items():
         times, out = [], None
@@ -129,14 +132,15 @@ def arm26_lines(repeat, accuracy, rtol):
             out = run()
             times.append(time.perf_counter() - start)
         walls[name] = statistics.median(times)
-        line(f"arm26_{name}_wall_s", walls[name])
+        line(f"{prefix}_{name}_wall_s", walls[name])
         if out[2] is not None:
-            line(f"arm26_{name}_rhs_evaluations", out[2])
-            line(f"arm26_{name}_wall_over_opensim", walls[name] / walls["opensim"])
+            line(f"{prefix}_{name}_rhs_evaluations", out[2])
+            line(f"{prefix}_{name}_wall_over_opensim", walls[name] / walls["opensim"])
         for k, t in enumerate(ARM26_TIMES):
             for j, (_, coordinate) in enumerate(ARM26_JOINTS):
-                line(f"arm26_{name}_{coordinate}_error_rad_at_{t:g}s", float(abs(out[0][k, j] - reference[0][k, j])))
-            line(f"arm26_{name}_max_fiber_error_m_at_{t:g}s", float(np.max(np.abs(out[1][k] - reference[1][k]))))
+                line(f"{prefix}_{name}_{coordinate}_error_rad_at_{t:g}s",
+                     float(abs(out[0][k, j] - reference[0][k, j])))
+            line(f"{prefix}_{name}_max_fiber_error_m_at_{t:g}s", float(np.max(np.abs(out[1][k] - reference[1][k]))))
 
 
 def main() -> None:
@@ -191,6 +195,7 @@ def main() -> None:
     line("max_joint_angle_difference_rad", float(np.max(np.abs(res.angles["hinge"] - theta))))
     if importlib.util.find_spec("opensim") is not None:
         arm26_lines(args.repeat, args.arm26_accuracy, args.arm26_rtol)
+        arm26_lines(args.repeat, args.arm26_accuracy, args.arm26_rtol, wrapped=True)
 
 
 if __name__ == "__main__":
