@@ -153,7 +153,7 @@ def test_wrapped_arm26_follows_opensims_motion_through_the_brachialis_jump(wrapp
     """Measured: 0.042 rad (shoulder) and 0.124 rad (elbow) at most, at 0.115 s, where the elbow passes −2°; 2.3e-3
     and 1.1e-3 rad at 0.5 s, 2.0e-4 and 2.3e-4 at 1 s; fibers 2.5 mm at most (BRA), 0.05 mm at 0.5 s, 0.011 mm at
     1 s. The tolerances keep the measured motion, BRA's jump into hyperextension included (the elbow reaches −38°,
-    0.67 rad), with margins of 20–40 % (up to 3× at 1 s); the aim's 1e-3 rad fails by the 0.21 mm of BRA's moment
+    0.67 rad), with margins of 20–75 % (2–3× at 1 s); the aim's 1e-3 rad fails by the 0.21 mm of BRA's moment
     arm (module docstring)."""
     angles, fibers = wrapped
     half, end = np.searchsorted(TIMES, 0.5), len(TIMES) - 1
