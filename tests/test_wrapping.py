@@ -7,7 +7,10 @@ from scipy.spatial.transform import Rotation
 
 from pipeline.musculoskeletal.wrapping import (
     QUADRANT_SIDES,
+    cylinder_arc,
+    ellipsoid_arc,
     nearest_on_ellipsoid,
+    sphere_arc,
     wrap_cylinder,
     wrap_ellipsoid,
     wrap_sphere,
@@ -231,3 +234,73 @@ def test_ellipsoid_gradient_neglects_only_the_turning_of_the_plane():
         d = (wrap_ellipsoid(P + e, S, a).length - wrap_ellipsoid(P - e, S, a).length) / (2 * h)
         errors.append(np.abs(d - w.d_first[:, k]))
     assert np.median(np.max(errors, axis=0)) < 0.02
+
+
+ELLIPSOID = np.array([0.035, 0.02, 0.025])
+
+
+def arc_cases(surface):
+    """Wrapped segments over each surface, with a quadrant too (the long way round included), and their arcs'
+    functions: (P, segment, arc(samples), distance of points (…, 3) from the surface [m])."""
+    if surface == "cylinder":
+        P, S, *_ = helix_cases(200)
+        Q, T = np.array([[0.06, 0.002, -0.01]]), np.array([[-0.06, 0.002, 0.02]])     # "-y": the long way
+        P, S = np.concatenate([P, Q]), np.concatenate([S, T])
+        segment = wrap_cylinder(P, S, 0.02, 1.0)
+        long_way = wrap_cylinder(Q, T, 0.02, 1.0, QUADRANT_SIDES["-y"])
+        P, segment = np.concatenate([P, Q]), _joined(segment, long_way)
+        return P, segment, lambda n: cylinder_arc(P, segment, 0.02, n), \
+            lambda x: np.abs(np.hypot(x[..., 0], x[..., 1]) - 0.02)
+    if surface == "sphere":
+        P, S, *_ = great_circle_cases(200)
+        Q, T = np.array([[0.06, 0.002, 0.01]]), np.array([[-0.06, 0.002, -0.01]])
+        segment = _joined(wrap_sphere(P, S, 0.03), wrap_sphere(Q, T, 0.03, QUADRANT_SIDES["-y"]))
+        P = np.concatenate([P, Q])
+        return P, segment, lambda n: sphere_arc(P, segment, 0.03, n), \
+            lambda x: np.abs(np.linalg.norm(x, axis=-1) - 0.03)
+    P = RNG.normal(size=(300, 3)) * 0.06
+    S = -P + RNG.normal(size=(300, 3)) * 0.02
+    segment = wrap_ellipsoid(P, S, ELLIPSOID)
+    nearest = nearest_on_ellipsoid
+    return P, segment, lambda n: ellipsoid_arc(P, segment, ELLIPSOID, n), \
+        lambda x: np.linalg.norm(nearest(x, ELLIPSOID) - x, axis=-1)
+
+
+def _joined(first, second):
+    """Two wrapped segments' frames as one."""
+    return type(first)(*(np.concatenate([getattr(first, f), getattr(second, f)]) for f in first.__dataclass_fields__))
+
+
+@pytest.mark.parametrize("surface", ["cylinder", "sphere", "ellipsoid"])
+def test_drawn_arc_lies_on_the_surface_between_the_tangent_points(surface):
+    P, segment, arc, distance = arc_cases(surface)
+    on = segment.active
+    assert on.sum() > 50 and (surface == "ellipsoid" or on[-1])          # the quadrant's long way among them
+    points = arc(8)[on]
+    assert points.shape[1:] == (8, 3)
+    assert distance(points).max() < 1e-9
+    assert np.abs(points[:, 0] - segment.t1[on]).max() < 1e-12
+    assert np.abs(points[:, -1] - segment.t2[on]).max() < 1e-12
+
+
+@pytest.mark.parametrize("surface", ["cylinder", "sphere", "ellipsoid"])
+def test_drawn_arc_polyline_converges_to_the_length_on_the_surface(surface):
+    """A polyline of n chords inscribed in a smooth arc is short of it by O(1/n²): at 512 points within 1e-6 of
+    the wrapped part's length (so the arc goes the way the wrap does, the long way round included), and 8 times
+    finer sampling at least 50 times closer."""
+    P, segment, arc, _ = arc_cases(surface)
+    on = segment.active
+    error = {}
+    for n in (64, 512):
+        points = arc(n)[on]
+        polyline = np.linalg.norm(np.diff(points, axis=1), axis=2).sum(axis=1)
+        error[n] = np.abs(polyline - segment.surface_length[on])
+    assert np.max(error[512] / segment.surface_length[on]) < 1e-6
+    assert np.median(error[64] / np.maximum(error[512], 1e-300)) > 50
+
+
+def test_drawn_arc_of_an_inactive_wrap_is_the_straight_segment():
+    P, S = np.array([[0.05, 0.05, 0.0]]), np.array([[0.05, -0.05, 0.0]])
+    segment = wrap_cylinder(P, S, 0.02, 1.0)
+    assert not segment.active[0]
+    np.testing.assert_allclose(cylinder_arc(P, segment, 0.02, 5)[0], np.linspace(P[0], S[0], 5), atol=1e-15)

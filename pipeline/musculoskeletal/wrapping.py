@@ -310,6 +310,38 @@ def _arc_length(A1, A2, start, span):
     return 0.5 * np.abs(span) * (speed * _GL_WEIGHTS).sum(axis=1)
 
 
+class _Section:
+    """The ellipse a plane cuts from the ellipsoid of semi-axes ``a`` (3,), per frame: the plane through the
+    surface points ``c`` (f, 3) spanned by the orthonormal columns of ``E`` (f, 3, 2). ``origin`` (f, 3): its
+    centre; ``frame`` (f, 3, 2): its in-plane axes; ``A1``, ``A2`` (f,): its semi-axes along them [m]."""
+
+    def __init__(self, c, E, a):
+        D = 1.0 / (a * a)
+        M = np.einsum("fia,i,fib->fab", E, D, E)
+        g = np.einsum("fia,i,fi->fa", E, D, c)
+        centre = -np.linalg.solve(M, g[..., None])[..., 0]
+        k = (g * -centre).sum(axis=1)                                        # gᵀ M⁻¹ g (c on the surface)
+        lam, V = np.linalg.eigh(M)
+        self.A1, self.A2 = np.sqrt(k / lam[:, 0]), np.sqrt(k / lam[:, 1])
+        self.frame = np.einsum("fia,fab->fib", E, V)
+        self.origin = c + np.einsum("fia,fa->fi", E, centre)
+
+    def coords(self, x):
+        """The point x (f, 3) of the plane in the ellipse's unit-circle coordinates (x/A1, y/A2)."""
+        xi = np.einsum("fib,fi->fb", self.frame, x - self.origin)
+        return xi[:, 0] / self.A1, xi[:, 1] / self.A2
+
+    def point(self, tau):
+        """The points (f, 3) of the ellipse at the parameters ``tau`` (f,) [rad]."""
+        return self.origin + self.frame[:, :, 0] * (self.A1 * np.cos(tau))[:, None] + \
+            self.frame[:, :, 1] * (self.A2 * np.sin(tau))[:, None]
+
+    def velocity(self, tau):
+        """d point / d tau (f, 3) [m/rad]."""
+        return self.frame[:, :, 1] * (self.A2 * np.cos(tau))[:, None] - \
+            self.frame[:, :, 0] * (self.A1 * np.sin(tau))[:, None]
+
+
 def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int, float] | None = None
                    ) -> WrappedSegment:
     """The shortest path P → S over the ellipsoid of semi-axes ``dimensions`` [m] at the origin within
@@ -335,33 +367,16 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
         normal = _unit(np.cross(s_ - p, c1 - p))
         e1 = _unit(c1 - p - ((c1 - p) * normal).sum(axis=1, keepdims=True) * normal)
         e2 = np.cross(normal, e1)
-        E = np.stack([e1, e2], axis=2)                                       # (m, 3, 2)
-        D = 1.0 / (a * a)
-        M = np.einsum("fia,i,fib->fab", E, D, E)
-        g = np.einsum("fia,i,fi->fa", E, D, c1)
-        centre = -np.linalg.solve(M, g[..., None])[..., 0]
-        k = (g * -centre).sum(axis=1)                                        # gᵀ M⁻¹ g (c₁ on the surface)
-        lam, V = np.linalg.eigh(M)
-        A1, A2 = np.sqrt(k / lam[:, 0]), np.sqrt(k / lam[:, 1])
-        frame = np.einsum("fia,fab->fib", E, V)                             # in-plane axes of the ellipse
-        origin = c1 + np.einsum("fia,fa->fi", E, centre)                     # the ellipse's centre
-
-        def coords(x):
-            """The point x of the plane in the ellipse's unit-circle coordinates (x/A1, y/A2)."""
-            xi = np.einsum("fib,fi->fb", frame, x - origin)
-            return xi[:, 0] / A1, xi[:, 1] / A2
-
-        def point(tau):
-            return origin + frame[:, :, 0] * (A1 * np.cos(tau))[:, None] + frame[:, :, 1] * (A2 * np.sin(tau))[:, None]
-
-        (u1, v1), (u2, v2) = coords(p), coords(s_)
+        section = _Section(c1, np.stack([e1, e2], axis=2), a)
+        point = section.point
+        (u1, v1), (u2, v2) = section.coords(p), section.coords(s_)
         options = []
         for sense in (1.0, -1.0):
             # the tangent points from P and S: where their polar lines cut the ellipse
             b1 = np.arctan2(v1, u1) + sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u1, v1)))
             b2 = np.arctan2(v2, u2) - sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u2, v2)))
             span = sense * np.mod(sense * (b2 - b1), 2 * np.pi)
-            arc = _arc_length(A1, A2, b1, span)
+            arc = _arc_length(section.A1, section.A2, b1, span)
             near = np.linalg.norm(point(b1) - c1, axis=1) + np.linalg.norm(point(b2) - c1, axis=1)
             options.append((b1, b2, arc, near))
         (b1p, b2p, arcp, nearp), (b1m, b2m, arcm, nearm) = options
@@ -370,3 +385,76 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
         t2[f] = point(np.where(plus, b2p, b2m))
         surface[f] = np.where(plus, arcp, arcm)
     return _segment(P, S, active, t1, t2, surface)
+
+
+ARC_SAMPLES = 8
+"""Points (tangent points included) a drawn arc on a surface is sampled at (:func:`cylinder_arc` …)."""
+
+
+def _fractions(samples: int) -> np.ndarray:
+    return np.linspace(0.0, 1.0, int(samples))
+
+
+def _straight(segment: WrappedSegment, samples: int) -> np.ndarray:
+    """The chord T₁ → T₂ (n, samples, 3): what is drawn where the wrap is inactive (P → S)."""
+    s = _fractions(samples)[None, :, None]
+    return segment.t1[:, None] * (1 - s) + segment.t2[:, None] * s
+
+
+def cylinder_arc(P: np.ndarray, segment: WrappedSegment, radius: float, samples: int = ARC_SAMPLES) -> np.ndarray:
+    """The helix T₁ → T₂ of ``segment`` (:func:`wrap_cylinder` of P → S) on the cylinder of ``radius`` [m], at
+    ``samples`` points evenly spaced along it, tangent points included: (n, samples, 3) [m], surface frame.
+
+    The helix turns from T₁ the way the straight part P → T₁ arrives (the sign of (T₁ − P)·e_φ), through
+    θ = √(L_s² − Δz²)/R, L_s the length on the surface and Δz = T₂_z − T₁_z, rising linearly in z. Where the
+    wrap is inactive, the points of the straight segment P → S."""
+    P = np.atleast_2d(np.asarray(P, float))
+    R, t1, t2 = float(radius), segment.t1, segment.t2
+    b1 = np.arctan2(t1[:, 1], t1[:, 0])
+    sense = np.where((t1[:, 1] - P[:, 1]) * np.cos(b1) - (t1[:, 0] - P[:, 0]) * np.sin(b1) < 0, -1.0, 1.0)
+    dz = t2[:, 2] - t1[:, 2]
+    theta = np.sqrt(np.maximum(segment.surface_length**2 - dz**2, 0.0)) / R
+    s = _fractions(samples)[None]
+    phi = b1[:, None] + (sense * theta)[:, None] * s
+    arc = np.stack([R * np.cos(phi), R * np.sin(phi), t1[:, 2:3] + dz[:, None] * s], axis=2)
+    return np.where(segment.active[:, None, None], arc, _straight(segment, samples))
+
+
+def sphere_arc(P: np.ndarray, segment: WrappedSegment, radius: float, samples: int = ARC_SAMPLES) -> np.ndarray:
+    """The great-circle arc T₁ → T₂ of ``segment`` (:func:`wrap_sphere` of P → S) on the sphere of ``radius``
+    [m], at ``samples`` points evenly spaced along it, tangent points included: (n, samples, 3) [m], surface
+    frame. From T₁ the arc leaves along the straight part's direction T₁ − P (tangent to the sphere there)
+    through θ = L_s/R; where the wrap is inactive, the points of the straight segment P → S."""
+    P = np.atleast_2d(np.asarray(P, float))
+    R, t1 = float(radius), segment.t1
+    e1 = t1 / R
+    along = t1 - P
+    u = _unit(along - (along * e1).sum(axis=1, keepdims=True) * e1)
+    angle = (segment.surface_length / R)[:, None, None] * _fractions(samples)[None, :, None]
+    arc = R * (np.cos(angle) * e1[:, None] + np.sin(angle) * u[:, None])
+    return np.where(segment.active[:, None, None], arc, _straight(segment, samples))
+
+
+def ellipsoid_arc(P: np.ndarray, segment: WrappedSegment, dimensions, samples: int = ARC_SAMPLES) -> np.ndarray:
+    """The elliptic arc T₁ → T₂ of ``segment`` (:func:`wrap_ellipsoid` of P → S) on the ellipsoid of semi-axes
+    ``dimensions`` [m], in the plane of P, T₁ and T₂, at ``samples`` points evenly spaced in the ellipse's
+    parameter τ (x = A₁ cos τ, y = A₂ sin τ in its axes), tangent points included: (n, samples, 3) [m],
+    surface frame. From T₁ the arc turns the way the straight part P → T₁ arrives; where the wrap is
+    inactive, the points of the straight segment P → S."""
+    P = np.atleast_2d(np.asarray(P, float))
+    a = np.asarray(dimensions, float)
+    out = _straight(segment, samples)
+    on = segment.active & (np.linalg.norm(segment.t2 - segment.t1, axis=1) > 0)
+    if on.any():
+        p, t1, t2 = P[on], segment.t1[on], segment.t2[on]
+        e1 = _unit(t1 - p)
+        e2 = _unit(np.cross(np.cross(e1, t2 - p), e1))
+        section = _Section(t1, np.stack([e1, e2], axis=2), a)
+        (u1, v1), (u2, v2) = section.coords(t1), section.coords(t2)
+        tau1, tau2 = np.arctan2(v1, u1), np.arctan2(v2, u2)
+        sense = np.where((section.velocity(tau1) * (t1 - p)).sum(axis=1) < 0, -1.0, 1.0)
+        turn = np.mod(sense * (tau2 - tau1), 2 * np.pi)
+        turn = np.where(turn > 2 * np.pi - 1e-9, turn - 2 * np.pi, turn)       # T₂ a rounding short of T₁
+        tau = tau1[:, None] + (sense * turn)[:, None] * _fractions(samples)[None]
+        out[on] = np.stack([section.point(tau[:, j]) for j in range(tau.shape[1])], axis=1)
+    return out
