@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pipeline.errors import InputError
-from pipeline.io.scene import BodyTrack, Box, Mesh, Sphere, read_scene, write_scene
+from pipeline.io.scene import BodyTrack, Box, Ellipsoid, Mesh, Sphere, read_scene, write_scene
 from pipeline.multibody.rotations import body_fixed_rotation
 from tests.synthetic_results import synthetic_results, synthetic_scene
 
@@ -84,6 +84,27 @@ def test_mesh_origin_and_shape_colors_round_trip(tmp_path):
     np.testing.assert_allclose(mesh.origin, origin, atol=1e-15)
     assert (mesh.path, mesh.scale) == ("bone.stl", (2.0, 2.0, 2.0))
     assert (mesh.color, box.color, box.opacity, sphere.color) == ("#ff8000", "#d62728", 0.5, "#aabbcc")
+
+
+def test_ellipsoid_semi_axes_and_pose_round_trip_to_rounding(tmp_path):
+    origin = np.eye(4)
+    origin[:3, :3] = body_fixed_rotation("xyz", [3.00162, -0.853466, 2.57419])
+    origin[:3, 3] = (-0.0078, -0.0041, -0.0014)
+    shape = Ellipsoid((0.035, 0.02, 0.02), origin, color="#4a90d9", opacity=0.35)
+    path = write_scene(tmp_path, [0.0, 1.0], [BodyTrack("humerus", shape, np.tile(np.eye(4), (2, 1, 1)))])
+    entry = json.loads(path.read_text())["bodies"][0]["shapes"][0]
+    assert entry["type"] == "ellipsoid" and entry["semi_axes"] == [0.035, 0.02, 0.02]
+    (back,) = read_scene(tmp_path).bodies[0].shapes
+    assert back.kind == "ellipsoid" and back.semi_axes == (0.035, 0.02, 0.02)
+    assert (back.color, back.opacity) == ("#4a90d9", 0.35)
+    np.testing.assert_allclose(back.origin[:3, 3], origin[:3, 3], atol=5e-6)
+    np.testing.assert_allclose(back.origin[:3, :3], origin[:3, :3], atol=3e-6)
+
+
+def test_write_scene_rejects_an_ellipsoid_without_positive_semi_axes(tmp_path):
+    body = BodyTrack("humerus", Ellipsoid((0.03, 0.0, 0.02)), np.tile(np.eye(4), (2, 1, 1)))
+    with pytest.raises(InputError, match=r"bodies\[humerus\].shape: semi-axes must be > 0"):
+        write_scene(tmp_path, [0.0, 1.0], [body])
 
 
 def test_write_scene_rejects_a_color_naming_the_problem(tmp_path):

@@ -13,7 +13,7 @@ import pytest
 from pipeline.cli import main
 from pipeline.errors import InputError
 from pipeline.io.osim.geometry import read_vtp
-from pipeline.io.scene import read_scene, write_scene
+from pipeline.io.scene import BodyTrack, Ellipsoid, read_scene, write_scene
 from pipeline.io.tables import read_table
 from pipeline.multibody.natural_coordinates import load_model
 from pipeline.studies.scenes import model_scene
@@ -30,7 +30,7 @@ from pipeline.viewer.meshcat_live import (
 from pipeline.viewer.page import export_html, page_data
 from pipeline.viewer.results import muscle_values, result_tables
 from tests.conftest import GAIT2392, ROBOTS
-from tests.synthetic_results import FORE, UPPER, synthetic_results, timeseries_results
+from tests.synthetic_results import FORE, UPPER, synthetic_results, synthetic_scene, timeseries_results
 
 
 class Recorder:
@@ -107,6 +107,25 @@ def test_setup_commands_build_every_shape_segment_and_arrow(tmp_path):
     shaft = next(c for c in window.sent if c["type"] == "set_object"
                  and c["path"].endswith("arm/0/shaft"))
     assert shaft["object"]["geometries"][0]["height"] == pytest.approx(UPPER)
+
+
+def test_live_view_draws_an_ellipsoid_as_the_scaled_sphere_at_its_pose(tmp_path):
+    t, bodies, muscles, arrows = synthetic_scene(5)
+    origin = np.eye(4)
+    origin[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    origin[:3, 3] = (0.0, 0.0, -0.1)
+    forearm = bodies[1]
+    bodies[1] = BodyTrack(forearm.name, forearm.shapes + [Ellipsoid((0.05, 0.02, 0.03), origin, opacity=0.35)],
+                          forearm.transforms)
+    write_scene(tmp_path, t, bodies, muscles, arrows)
+    sent = [c.lower() for c in setup_commands(read_scene(tmp_path), tmp_path)]
+    path = "/meshcat/natmus/bodies/forearm/2/ellipsoid"
+    shape = next(c for c in sent if c["type"] == "set_object" and c["path"] == path)
+    np.testing.assert_allclose(np.reshape(shape["object"]["object"]["matrix"], (4, 4)),
+                               np.diag([0.05, 0.02, 0.03, 1.0]), atol=1e-12)
+    assert shape["object"]["materials"][0]["opacity"] == 0.35
+    pose = next(c for c in sent if c["type"] == "set_transform" and c["path"] == path)
+    np.testing.assert_allclose(np.reshape(pose["matrix"], (4, 4)).T, origin, atol=1e-6)
 
 
 def test_frame_commands_pose_bodies_and_lay_segments_on_via_points(tmp_path):

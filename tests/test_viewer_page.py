@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.io.scene import read_scene
+from pipeline.io.scene import BodyTrack, Ellipsoid, read_scene, write_scene
 from pipeline.io.tables import read_table
 from pipeline.viewer.meshcat_live import value_color
 from pipeline.viewer.page import export_html
 from pipeline.viewer.results import muscle_values, result_tables
-from tests.synthetic_results import synthetic_results, timeseries_results
+from tests.synthetic_results import synthetic_results, synthetic_scene, timeseries_results
 
 CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 ARTIFACTS = Path(__file__).parent / "artifacts"
@@ -198,3 +198,28 @@ def test_timeseries_only_page_plots_without_3d(driver, tmp_path):
     assert [s["name"] for s in driver.execute_script("return natmus.plotted()")] == ["MA", "RC"]
     _save(np.asarray(Image.open(io.BytesIO(driver.get_screenshot_as_png())).convert("RGB")),
           "viewer_timeseries.png")
+
+
+def test_translucent_ellipsoid_is_drawn_with_its_semi_axes_and_pose(driver, tmp_path):
+    """A wrapping surface's ellipsoid on the forearm: the unit sphere scaled by the semi-axes, turned by the
+    shape's quaternion, translucent."""
+    folder = synthetic_results(tmp_path / "elbow", n=11)
+    t, bodies, muscles, arrows = synthetic_scene(11)
+    origin = np.eye(4)
+    origin[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]       # 90° about z
+    origin[:3, 3] = (0.0, 0.0, -0.1)
+    forearm = bodies[1]
+    bodies[1] = BodyTrack(forearm.name, forearm.shapes + [Ellipsoid((0.05, 0.02, 0.03), origin, opacity=0.35)],
+                          forearm.transforms)
+    write_scene(folder, t, bodies, muscles, arrows, title="synthetic elbow")
+    _open(driver, export_html(folder))
+    assert _errors(driver) == []
+    mesh = driver.execute_script(                          # meshcat's node holds the shape's group
+        "const group = natmus.view.viewer.scene_tree.find(['natmus', 'bodies', 'forearm', '2']).object;"
+        "const m = group.children[0].children[0];"
+        "return {scale: m.scale.toArray(), position: m.position.toArray(), quaternion: m.quaternion.toArray(),"
+        "        opacity: m.material.opacity, transparent: m.material.transparent};")
+    np.testing.assert_allclose(mesh["scale"], [0.05, 0.02, 0.03], atol=1e-12)
+    np.testing.assert_allclose(mesh["position"], [0.0, 0.0, -0.1], atol=1e-12)
+    np.testing.assert_allclose(mesh["quaternion"], [0.0, 0.0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-6)
+    assert mesh["opacity"] == 0.35 and mesh["transparent"]

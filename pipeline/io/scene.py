@@ -13,7 +13,8 @@ frame. ``transforms[i]`` maps body-local points to ground at frame ``i``;
 shapes are given in body-local coordinates:
 :class:`Capsule` / :class:`Cylinder` between two local points ``a``, ``b``
 with a ``radius``; :class:`Box` (``size``, centred at ``center``);
-:class:`Sphere`; :class:`Mesh` (a file path, absolute or relative to the
+:class:`Sphere`; :class:`Ellipsoid` (``semi_axes`` along its own x, y, z, placed by a
+local ``origin`` 4x4); :class:`Mesh` (a file path, absolute or relative to the
 results folder, any format trimesh reads; ``scale``, local ``origin`` 4x4).
 :func:`write_scene` copies each mesh file given by an absolute path into the
 folder's ``meshes/`` and stores the relative path: a results folder holds
@@ -40,8 +41,9 @@ lengths rounded to 1e-5 m, a pose as position + unit quaternion
 
 with the other shapes ``{"type": "cylinder", "a", "b", "radius"}``, ``{"type": "box",
 "size": [3], "center": [3]}``, ``{"type": "sphere", "radius", "center": [3]}`` and
-``{"type": "mesh", "path", "scale": [3], "position": [3], "quaternion": [4]}`` (each with
-``color`` and ``opacity``).
+``{"type": "ellipsoid", "semi_axes": [3], "position": [3], "quaternion": [4]}`` (its centre and
+axes in the body frame) and ``{"type": "mesh", "path", "scale": [3], "position": [3], "quaternion": [4]}``
+(each with ``color`` and ``opacity``).
 
 Muscle names match the ``<muscle>`` prefixes of the folder's ``muscles.csv``
 columns, so that the viewer can colour each muscle by its activation or
@@ -124,6 +126,15 @@ class Sphere(_Shape):
 
 
 @dataclass(frozen=True)
+class Ellipsoid(_Shape):
+    """An ellipsoid of semi-axes ``semi_axes`` [m] along its own x, y, z axes, its centre and axes placed by
+    ``origin`` (4x4 body-local pose; None: identity)."""
+    semi_axes: Sequence[float]
+    origin: np.ndarray | None = None
+    kind = "ellipsoid"
+
+
+@dataclass(frozen=True)
 class Mesh(_Shape):
     """A mesh file (STL, OBJ, DAE, …); vertices scaled by ``scale`` then placed by ``origin``
     (4x4 body-local pose of the mesh frame; None: identity)."""
@@ -133,8 +144,8 @@ class Mesh(_Shape):
     kind = "mesh"
 
 
-Shape = Capsule | Cylinder | Box | Sphere | Mesh
-_SHAPES = {cls.kind: cls for cls in (Capsule, Cylinder, Box, Sphere, Mesh)}
+Shape = Capsule | Cylinder | Box | Sphere | Ellipsoid | Mesh
+_SHAPES = {cls.kind: cls for cls in (Capsule, Cylinder, Box, Sphere, Ellipsoid, Mesh)}
 
 
 def _vec3(x, what: str) -> tuple[float, float, float]:
@@ -175,6 +186,15 @@ def _transforms(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
     return T
 
 
+def _origin(shape: Ellipsoid | Mesh, item: str) -> np.ndarray:
+    """The 4x4 body-local pose of a shape placed by ``origin`` (identity for None), checked."""
+    origin = np.eye(4) if shape.origin is None else np.asarray(shape.origin, float)
+    if origin.shape != (4, 4) or not np.all(np.isfinite(origin)):
+        raise InputError("origin must be a finite 4x4 transform", item=item + ".origin",
+                         fix="give a homogeneous 4x4 matrix or None")
+    return origin
+
+
 def _shape_json(shape: Shape, name: str) -> dict:
     item = f"bodies[{name}].shape"
     d = {"type": shape.kind}
@@ -193,11 +213,15 @@ def _shape_json(shape: Shape, name: str) -> dict:
             raise InputError("radius must be > 0", item=item, fix="give a positive radius")
         d.update(radius=round(float(shape.radius), LENGTH_DECIMALS),
                  center=_rounded(_vec3(shape.center, item + ".center"), LENGTH_DECIMALS))
+    elif shape.kind == "ellipsoid":
+        semi_axes = _vec3(shape.semi_axes, item + ".semi_axes")
+        if not all(v > 0 for v in semi_axes):
+            raise InputError("semi-axes must be > 0", item=item, fix="give three positive semi-axes [m]")
+        origin = _origin(shape, item)
+        d.update(semi_axes=_rounded(semi_axes, LENGTH_DECIMALS), position=_rounded(origin[:3, 3], LENGTH_DECIMALS),
+                 quaternion=_rounded(quaternions_from_matrices(origin[:3, :3])[0], _QUAT_DECIMALS))
     else:
-        origin = np.eye(4) if shape.origin is None else np.asarray(shape.origin, float)
-        if origin.shape != (4, 4):
-            raise InputError("origin must be a 4x4 transform", item=item + ".origin",
-                             fix="give a homogeneous 4x4 matrix or None")
+        origin = _origin(shape, item)
         d.update(path=str(shape.path), scale=list(_vec3(shape.scale, item + ".scale")),
                  position=origin[:3, 3].tolist(), quaternion=quaternions_from_matrices(origin[:3, :3])[0].tolist())
     d.update(color=_hex_color(shape.color), opacity=float(shape.opacity))
@@ -214,9 +238,11 @@ def shape_from_json(d: dict) -> Shape:
         return Box(tuple(d["size"]), tuple(d.get("center", (0, 0, 0))), **common)
     if kind == "sphere":
         return Sphere(d["radius"], tuple(d.get("center", (0, 0, 0))), **common)
-    if kind == "mesh":
+    if kind in ("ellipsoid", "mesh"):
         origin = _transforms(np.asarray(d.get("position", [0, 0, 0]), float),
                              np.asarray(d.get("quaternion", [0, 0, 0, 1]), float))[0]
+        if kind == "ellipsoid":
+            return Ellipsoid(tuple(d["semi_axes"]), origin, **common)
         return Mesh(d["path"], tuple(d.get("scale", (1, 1, 1))), origin, **common)
     raise InputError(f"unknown shape type {kind!r}", item="shape",
                      fix=f"use one of {sorted(_SHAPES)}")

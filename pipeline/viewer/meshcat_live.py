@@ -119,6 +119,8 @@ def setup_commands(scene: Scene, folder: str | Path | None = None) -> list:
                 parts.append(("box", g.Box(list(s.size)), _translation(s.center)))
             elif s.kind == "sphere":
                 parts.append(("sphere", g.Sphere(s.radius), _translation(s.center)))
+            elif s.kind == "ellipsoid":
+                parts.append(("ellipsoid", g.Ellipsoid(list(s.semi_axes)), np.asarray(s.origin, float)))
             else:
                 v, f = read_mesh(s, folder)
                 parts.append(("mesh", g.TriangularMeshGeometry(v, f), np.eye(4)))
@@ -164,6 +166,8 @@ def scene_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
                 local, pad = [s.center], 0.5 * float(np.linalg.norm(s.size))
             elif s.kind == "sphere":
                 local, pad = [s.center], s.radius
+            elif s.kind == "ellipsoid":
+                local, pad = [np.asarray(s.origin)[:3, 3]], max(s.semi_axes)
             else:
                 local, pad = [np.zeros(3) if s.origin is None else np.asarray(s.origin)[:3, 3]], 0.0
             for c in np.asarray(local, float):

@@ -116,6 +116,11 @@
         } else if (s.type === "sphere") {
           const ball = new THREE.Mesh(unitSphere, mat);
           ball.position.copy(v3(s.center)); ball.scale.setScalar(s.radius); group.add(ball);
+        } else if (s.type === "ellipsoid") {
+          const ball = new THREE.Mesh(unitSphere, mat);
+          ball.position.copy(v3(s.position));
+          ball.quaternion.set(s.quaternion[0], s.quaternion[1], s.quaternion[2], s.quaternion[3]);
+          ball.scale.set(s.semi_axes[0], s.semi_axes[1], s.semi_axes[2]); group.add(ball);
         } else if (s.type === "mesh") {
           const m = DATA.meshes[b.name + "/" + k];
           if (m) {
@@ -172,6 +177,7 @@
         if (s.a) { keys.push([s.a, s.radius], [s.b, s.radius]); }
         else if (s.size) { keys.push([s.center, 0.5 * Math.hypot(...s.size)]); }
         else if (s.center) { keys.push([s.center, s.radius]); }
+        else if (s.semi_axes) { keys.push([s.position, Math.max(...s.semi_axes)]); }
         else if (DATA.meshes[b.name + "/" + k]) {
           const v = DATA.meshes[b.name + "/" + k].vertices;
           const mlo = [Infinity, Infinity, Infinity], mhi = [-Infinity, -Infinity, -Infinity];
