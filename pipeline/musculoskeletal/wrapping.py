@@ -64,6 +64,10 @@ surface changes L only at second order). Where the wrap is inactive the result h
 segment (``length = |S − P|``, t1 = P, t2 = S). On an ellipsoid L is a minimum only within the plane,
 which moves with P and S: the same gradient then neglects the plane's turning, an error of the order of
 1 % of the unit vector (``tests/test_wrapping.py``; 0.04 mm median in arm26's shoulder moment arms).
+
+Drawing. :func:`cylinder_arc`, :func:`sphere_arc` and :func:`ellipsoid_arc` sample the part on the surface of a
+wrapped segment (the helix, the great circle, the elliptic arc in OpenSim's plane) from T₁ to T₂, for the scene
+a study writes (:mod:`pipeline.studies.scenes`); the lengths above do not use them.
 """
 
 from __future__ import annotations

@@ -553,7 +553,8 @@ def write_results(study: InverseSettings, solved: InverseRun, out: Path, started
             plots.group_figures(out, muscles, setup.groups, contact, study.title)
     if n:   # a run that fails on its first frame has nothing to play back (tables, plots, summary say why)
         path_points = [p[:n] for p in solved.path_kinematics.points] if solved.path_kinematics else None
-        write_model_scene(out, study.title, model, kin.time[:n], kin.q[:n], loads, names, path_points)
+        write_model_scene(out, study.title, model, kin.time[:n], kin.q[:n], loads, names, path_points,
+                          muscle_set=setup.muscle_set)
 
     summary = {
         "title": study.title,

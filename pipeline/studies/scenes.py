@@ -1,5 +1,6 @@
 """The 3D scene a study writes (``scene.json``, :func:`pipeline.io.scene.write_scene`): the
-model's bodies, the muscle paths and the load arrows over the frames.
+model's bodies, the muscle paths and the load arrows over the frames; the muscle set's wrapping
+surfaces, translucent in their links, and each wrapped path drawn along its arcs on them.
 
 The URDF's mesh files are read once before anything is solved (:func:`check_meshes`) and copied
 into the results folder with the scene (``meshes/``, paths relative to the folder): a results
@@ -18,6 +19,7 @@ from pipeline.io.scene import (
     Box,
     Capsule,
     Cylinder,
+    Ellipsoid,
     Mesh,
     MuscleTrack,
     Sphere,
@@ -26,6 +28,26 @@ from pipeline.io.scene import (
 )
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import Model
+from pipeline.multibody.rotations import body_fixed_rotation
+from pipeline.musculoskeletal.muscle_set import MuscleSet, WrapSurface
+from pipeline.musculoskeletal.wrapping import (
+    ARC_SAMPLES,
+    QUADRANT_SIDES,
+    cylinder_arc,
+    ellipsoid_arc,
+    sphere_arc,
+    wrap_cylinder,
+    wrap_ellipsoid,
+    wrap_sphere,
+)
+
+SURFACE_COLOR = "#4a90d9"
+"""The colour wrapping surfaces are drawn in (blue, apart from the bone colour)."""
+SURFACE_OPACITY = 0.35
+"""Wrapping surfaces are drawn translucent: the path behind them stays visible."""
+TANGENT_MATCH = 1e-7
+"""[m] Two consecutive path points are a wrap's tangent points when the wrap of their neighbours puts its
+tangent points there within this (the paths settle theirs to 1e-10 m)."""
 
 
 def check_meshes(model: Model) -> None:
@@ -124,15 +146,110 @@ def capsule_shapes(capsules) -> dict[str, list[Capsule]]:
     return shapes
 
 
+def surface_shapes(muscle_set: MuscleSet | None) -> dict[str, list]:
+    """The muscle set's wrapping surfaces as translucent shapes in their links (:data:`SURFACE_COLOR`,
+    :data:`SURFACE_OPACITY`): a cylinder of its ``length`` along its own z axis about its centre, a sphere,
+    an ellipsoid of its ``dimensions`` along its own axes (the surface's ``rotation``, body-fixed X-Y-Z)."""
+    shapes: dict[str, list] = {}
+    look = dict(color=SURFACE_COLOR, opacity=SURFACE_OPACITY)
+    for s in muscle_set.surfaces if muscle_set else ():
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = body_fixed_rotation("xyz", s.rotation), s.xyz
+        if s.kind == "cylinder":
+            half = 0.5 * s.length * pose[:3, 2]
+            shape = Cylinder(tuple(pose[:3, 3] - half), tuple(pose[:3, 3] + half), s.radius, **look)
+        elif s.kind == "sphere":
+            shape = Sphere(s.radius, tuple(s.xyz), **look)
+        else:
+            shape = Ellipsoid(tuple(s.dimensions), pose, **look)
+        shapes.setdefault(s.link, []).append(shape)
+    return shapes
+
+
+def _surface_frame(model: Model, q: np.ndarray, s: WrapSurface) -> tuple[np.ndarray, np.ndarray]:
+    """The centre (f, 3) [m] and axes (f, 3, 3) (columns) of surface ``s`` in ground at the frames ``q``."""
+    axes = body_fixed_rotation("xyz", s.rotation)
+    centre = np.asarray(model.point_position(q, model.locate(s.link, s.xyz))).reshape(len(q), 3)
+    ends = [np.asarray(model.point_position(q, model.locate(s.link, np.asarray(s.xyz) + axes[:, k]))).reshape(len(q), 3)
+            for k in range(3)]
+    return centre, np.stack([e - centre for e in ends], axis=2)
+
+
+def _arc(s: WrapSurface, P: np.ndarray, S: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The wrap of P → S (f, 3) over ``s`` (its frame): tangent points T₁, T₂ (f, 3) where active (NaN elsewhere)
+    and the arc (f, samples, 3) between them (:func:`~pipeline.musculoskeletal.wrapping.cylinder_arc` …)."""
+    quadrant = QUADRANT_SIDES[s.quadrant]
+    if s.kind == "cylinder":
+        seg = wrap_cylinder(P, S, s.radius, s.length, quadrant)
+        arc = cylinder_arc(P, seg, s.radius, samples)
+    elif s.kind == "sphere":
+        seg = wrap_sphere(P, S, s.radius, quadrant)
+        arc = sphere_arc(P, seg, s.radius, samples)
+    else:
+        seg = wrap_ellipsoid(P, S, s.dimensions, quadrant)
+        arc = ellipsoid_arc(P, seg, s.dimensions, samples)
+    off = ~seg.active[:, None]
+    return np.where(off, np.nan, seg.t1), np.where(off, np.nan, seg.t2), arc
+
+
+def drawn_path_points(model: Model, muscle_set: MuscleSet | None, q: np.ndarray, path_points,
+                      samples: int = ARC_SAMPLES):
+    """The muscle paths as drawn: ``path_points`` (per muscle, per frame, (k, 3) [m] ground; a wrapped path's
+    holds its tangent points, :class:`pipeline.musculoskeletal.paths.PathKinematics`) with, between the two
+    tangent points of each active wrap, its arc on the surface sampled at ``samples`` points (tangent points
+    included): the helix, the great circle, the ellipse. For drawing only: lengths come from the paths.
+
+    A pair of consecutive points is a wrap's when the wrap (over one of the muscle's surfaces) of the points
+    either side of them puts its tangent points there to :data:`TANGENT_MATCH`: at the paths' settled tangent
+    points the wrap of a wrap's neighbours is the wrap itself."""
+    if muscle_set is None or path_points is None or not muscle_set.surfaces:
+        return path_points
+    q = np.atleast_2d(q)
+    surfaces = {s.name: s for s in muscle_set.surfaces}
+    drawn = []
+    for muscle, frames in zip(muscle_set.muscles, path_points):
+        names = list(dict.fromkeys(w.surface for w in muscle.wraps))
+        if not names:
+            drawn.append(frames)
+            continue
+        frames = [np.asarray(p, float) for p in frames]
+        out = list(frames)
+        for k in sorted({len(p) for p in frames}):
+            rows = np.flatnonzero([len(p) == k for p in frames])
+            r = np.stack([frames[f] for f in rows])                     # (g, k, 3)
+            arcs = {}                                                   # point index → (rows, arc points)
+            for name in names:
+                s = surfaces[name]
+                centre, axes = _surface_frame(model, q[rows], s)
+                x = np.einsum("fij,fki->fkj", axes, r - centre[:, None])   # the points in the surface's frame
+                for i in range(1, k - 2):
+                    T1, T2, arc = _arc(s, x[:, i - 1], x[:, i + 2], samples)
+                    hit = (np.linalg.norm(T1 - x[:, i], axis=1) < TANGENT_MATCH) & \
+                        (np.linalg.norm(T2 - x[:, i + 1], axis=1) < TANGENT_MATCH)
+                    for j in np.flatnonzero(hit):
+                        arcs.setdefault(int(rows[j]), {})[i] = centre[j] + arc[j, 1:-1] @ axes[j].T
+            for f, inner in arcs.items():
+                out[f] = np.concatenate([part for i, point in enumerate(frames[f])
+                                         for part in ([point[None], inner[i]] if i in inner else [point[None]])])
+        drawn.append(out)
+    return drawn
+
+
 def write_model_scene(out: Path, title: str, model: Model, time, q: np.ndarray, loads: Loads, names=(),
-                      path_points=None, extra: dict[str, list] | None = None) -> None:
+                      path_points=None, extra: dict[str, list] | None = None,
+                      muscle_set: MuscleSet | None = None) -> None:
     """``scene.json`` of the model at the coordinates ``q`` (one row per frame of ``time``): its bodies
-    (:func:`model_scene`, plus the ``extra`` shapes per link), the muscle paths and the load arrows."""
+    (:func:`model_scene`, plus the ``extra`` shapes per link and the wrapping surfaces of ``muscle_set``,
+    :func:`surface_shapes`), the muscle paths (wrapped ones along their arcs, :func:`drawn_path_points`) and
+    the load arrows."""
     n = len(time)
     arrows = load_arrows(model, q, loads)
+    path_points = drawn_path_points(model, muscle_set, q, path_points)
     bodies, muscles, arrows = model_scene(model, q, path_points, names, arrows,
                                           tips=[(ld.link, ld.xyz) for ld in loads.point_loads])
-    extra = dict(extra or {})
+    extra = {link: list(shapes) for link, shapes in (extra or {}).items()}
+    for link, shapes in surface_shapes(muscle_set).items():
+        extra.setdefault(link, []).extend(shapes)
     kept = [BodyTrack(body.name, list(body.shapes) + extra.pop(body.name, []), body.transforms) for body in bodies]
     for link, shapes in extra.items():
         T = np.asarray(model.link_transform(q, link)).reshape(n, 4, 4) if model.link_body(link) >= 0 \
