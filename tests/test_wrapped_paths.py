@@ -9,7 +9,7 @@ import pytest
 from pipeline.errors import InputError
 from pipeline.io.tables import read_table
 from pipeline.multibody.natural_coordinates import load_model
-from pipeline.musculoskeletal.muscle_set import muscle_set_from_dict
+from pipeline.musculoskeletal.muscle_set import load_muscle_set, muscle_set_from_dict
 from pipeline.musculoskeletal.paths import MusclePaths
 from tests.conftest import OPENSIM_EXPECTED, ROBOTS
 
@@ -132,3 +132,18 @@ def test_wrap_over_an_undeclared_surface_is_refused():
 def test_surface_on_an_unknown_link_is_refused(model):
     with pytest.raises(InputError, match="link 'humerus' is not in arm26.urdf"):
         MusclePaths(model, arm26_set(dict(TRI, link="humerus")))
+
+
+def test_a_wrapped_path_does_not_depend_on_the_frames_computed_with_it(model):
+    """arm26 imported with its four wrap objects: TRIlong's three wraps settle frame by frame, so a frame's
+    length is the same alone and in a batch (at shoulder 140°, elbow 10° it was 1.1 mm off beside a frame
+    at 50°, 0° whose wraps apply to other segments)."""
+    paths = MusclePaths(model, load_muscle_set(ROBOTS / "arm26" / "muscles_wrapped.toml"))
+    shoulder, elbow = np.meshgrid(np.radians(np.linspace(-80, 180, 14)), np.radians(np.linspace(0, 130, 8)),
+                                  indexing="ij")
+    q = model.q_from_joint_angles({"r_shoulder_elev": np.r_[np.radians(140.4348), shoulder.ravel()],
+                                   "r_elbow_flex": np.r_[np.radians(10.0), elbow.ravel()]})
+    batch = paths.kinematics(q)
+    alone = [paths.kinematics(q[i:i + 1]) for i in range(len(q))]
+    np.testing.assert_allclose(batch.length, np.concatenate([k.length for k in alone]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(batch.gradient, np.concatenate([k.gradient for k in alone]), rtol=0, atol=1e-10)

@@ -118,15 +118,17 @@ class _BoundSurface:
         axes = np.einsum("kiq,fq->fik", self.axes_map, q) + self.axes_offset.T
         return centre, axes
 
-    def within_reach(self, P, S, centre) -> bool:
-        """Whether the segments P → S (f, 3) [m] come, at some frame, within the sphere round the surface
-        (centre (f, 3)) that holds it: a segment that never does cannot touch it."""
+    def within_reach(self, P, S, centre) -> np.ndarray:
+        """(f,) whether the segment P → S (f, 3) [m] comes, at each frame, within the sphere round the surface
+        (centre (f, 3)) that holds it. A wrap applies only there (OpenSim would also wrap a segment that passes
+        a constrained quadrant's wrong side without cutting the surface: that case is not reproduced), and
+        the test is per frame so that a frame's path does not depend on the other frames computed with it."""
         s = self.surface
         reach = {"cylinder": math.hypot(s.radius, s.length / 2), "sphere": s.radius}.get(
             s.kind, max(s.dimensions or (0.0,)))
         d = S - P
         t = np.clip(((centre - P) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
-        return bool(np.any(np.linalg.norm(P + t[:, None] * d - centre, axis=1) < reach))
+        return np.linalg.norm(P + t[:, None] * d - centre, axis=1) < reach
 
     def wrap(self, P, S):
         """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere`` or ``wrap_ellipsoid`` of
@@ -145,6 +147,22 @@ SETTLED = 1e-10
 
 SETTLE_PASSES = 30
 """The most passes over the wraps of one path (:meth:`MusclePaths._settle`)."""
+
+
+def _neighbour(nodes: list, i: int, step: int) -> np.ndarray:
+    """(f, 3) [m] per frame, the position of the nearest node beyond ``nodes[i]`` in direction ``step`` (±1)
+    that the path passes through at that frame (a tangent point of a wrap unused there stands on another
+    node: it is skipped). The path's first and last nodes are points of it, used at every frame."""
+    position = np.empty_like(nodes[i].position)
+    found = np.zeros(len(position), dtype=bool)
+    k = i
+    while not found.all():
+        k += step
+        here = np.ones_like(found) if nodes[k].use is None else nodes[k].use
+        take = here & ~found
+        position[take] = nodes[k].position[take]
+        found |= here
+    return position
 
 
 class _Node:
@@ -407,8 +425,9 @@ class MusclePaths:
                     continue
                 start, end = nodes.index(node_of[inside[0]]), nodes.index(node_of[inside[-1]])
                 centre, axes = bound.frame(qf)
-                candidates = [i for i in range(start, end) if nodes[i].surface_after is None and
-                              bound.within_reach(nodes[i].position, nodes[i + 1].position, centre)]
+                reach = {i: bound.within_reach(nodes[i].position, nodes[i + 1].position, centre)
+                         for i in range(start, end) if nodes[i].surface_after is None}
+                candidates = [i for i, near in reach.items() if near.any()]
                 if not candidates:
                     continue
                 P = np.concatenate([nodes[i].position for i in candidates])
@@ -416,7 +435,8 @@ class MusclePaths:
                 rep = (len(candidates), 1)
                 seg = bound.wrap(np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), P - np.tile(centre, rep)),
                                  np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), S - np.tile(centre, rep)))
-                usable = (seg.active & (np.linalg.norm(S - P, axis=1) > 1e-12)).reshape(len(candidates), -1)
+                near = np.concatenate([reach[i] for i in candidates])
+                usable = (seg.active & near & (np.linalg.norm(S - P, axis=1) > 1e-12)).reshape(len(candidates), -1)
                 use = usable & (np.cumsum(usable, axis=0) == 1)          # the first segment it touches
                 for c in reversed(range(len(candidates))):                # from the last: node numbers stay valid
                     if not use[c].any():
@@ -460,20 +480,28 @@ class MusclePaths:
         :data:`SETTLED` (at most :data:`SETTLE_PASSES` passes). OpenSim likewise repeats its wraps (up to
         8 passes, until the length changes by less than 0.5 mm); here the segment each wrap applies to
         stays the one of the first pass, and a frame where a wrap no longer touches keeps its last points.
+        Each frame stops at its own first settled pass, so that a frame's path does not depend on the other
+        frames computed with it (a frame that never settles takes its :data:`SETTLE_PASSES` passes, alone or
+        in a batch).
         At the fixed point the length is stationary in every tangent point, so the gradient stays exact."""
+        settling = np.ones(len(nodes[0].position), dtype=bool)      # per frame: a frame's passes are its own
         for _ in range(SETTLE_PASSES):
-            moved = 0.0
+            moved = np.zeros(len(settling))
             for bound, centre, axes, n1, n2 in pairs:
                 i = nodes.index(n1)
-                P, S = nodes[i - 1].position, nodes[i + 2].position
+                P, S = _neighbour(nodes, i, -1), _neighbour(nodes, i + 1, +1)
                 seg = bound.wrap(np.einsum("fij,fi->fj", axes, P - centre), np.einsum("fij,fi->fj", axes, S - centre))
-                update = (n1.use & seg.active)[:, None]
+                update = (settling & n1.use & seg.active)[:, None]
                 for n, t in ((n1, seg.t1), (n2, seg.t2)):
                     position = np.where(update, centre + np.einsum("fij,fj->fi", axes, t), n.position)
-                    moved = max(moved, float(np.abs(position - n.position).max()))
+                    moved = np.maximum(moved, np.abs(position - n.position).max(axis=1))
                     n.position, n.local = position, np.where(update, t, n.local)
                 n1.surface_after = np.where(update[:, 0], seg.surface_length, n1.surface_after)
-            if moved <= SETTLED:
+                for n in nodes:              # in path order: a fallback is refreshed before the nodes on it
+                    if n.fallback is not None:
+                        n.position = np.where(n.use[:, None], n.position, n.fallback.position)
+            settling &= moved > SETTLED
+            if not settling.any():
                 return
 
     def moment_arms(self, q: np.ndarray, joint: str, kin: PathKinematics | None = None) -> np.ndarray:
