@@ -178,7 +178,8 @@ class MuscleForwardResult:
         at each frame when the activations come from excitations (None otherwise);
         fibers: :class:`FiberState` at the frames (length [m], velocity [m/s], fhat_ce, f_pe [N]);
         f_ce = a·RC·F̂_CE, force = F_PE + F_CE (n, n_m) [N];
-        path_points: per muscle, per frame, the (k, 3) path points [m] (for playback);
+        path_points: per muscle, per frame, the (k, 3) path points [m] (for playback); path_arcs: per muscle, per
+        frame, the wraps in use (:attr:`pipeline.musculoskeletal.paths.PathKinematics.arcs`);
         drift_position, drift_velocity (n,): max |Φ| and max |Φq q̇ − ν|;
         energy (n,) [J] (None if a load is not conservative or the tendons are elastic), active_work (n,) [J]
         done by the contractile elements (NaN with elastic tendons: not accounted); energy_error =
@@ -214,6 +215,7 @@ class MuscleForwardResult:
     energy_error: float | None
     n_evaluations: int
     tendons: elastic_tendon.MuscleAnalysis | None = None
+    path_arcs: list | None = None
 
     @property
     def no_energy_enters(self) -> bool:
@@ -313,7 +315,7 @@ def _elastic_result(elastic: ElasticTendonMuscles, res, kin, t_eval, activation:
     return MuscleForwardResult(t_eval, res.q, res.qd, res.qdd, res.lam, angles, rates, elastic.paths.names, a,
                                activation.held_excitation(t_eval), rc, MA, MR, MF, fibers, out.active_fiber_force,
                                out.active_fiber_force + out.passive_fiber_force, kin.points, res.drift_position,
-                               res.drift_velocity, None, work, None, res.n_evaluations, out)
+                               res.drift_velocity, None, work, None, res.n_evaluations, out, kin.arcs)
 
 
 def _conservative_potential(model: Model, loads: Loads | None):
@@ -442,4 +444,4 @@ def muscle_forward_dynamics(constraints: ConstraintSet, paths: MusclePaths, acti
     return MuscleForwardResult(t_eval, Q, QD, res.qdd, res.lam, angles, rates, names, a,
                                activation.held_excitation(t_eval), rc, MA, MR, MF,
                                fib, f_ce, force, kin.points, res.drift_position, res.drift_velocity,
-                               energy, work, error, res.n_evaluations)
+                               energy, work, error, res.n_evaluations, path_arcs=kin.arcs)

@@ -61,13 +61,18 @@ class PathKinematics:
         length: (n_frames, n_muscles) path length [m].
         rate: (n_frames, n_muscles) path lengthening rate [m/s] (zeros if q̇ not given).
         gradient: (n_frames, n_muscles, n_q) ∂L/∂q [m per unit of q].
-        points: per muscle, per frame, the (k, 3) ground positions of the present points [m].
+        points: per muscle, per frame, the (k, 3) ground positions of the present points [m] (a wrapped
+            path's include its tangent points; those of a wrap unused at a frame stand on another point).
+        arcs: per muscle, per frame, ``(i, surface, before, after)`` for each wrap in use: ``points[i]`` and
+            ``points[i + 1]`` are its tangent points, joined on the surface named ``surface``, and ``points[before]``
+            and ``points[after]`` the points of the path either side of them; ``()`` for a straight path.
     """
 
     length: np.ndarray
     rate: np.ndarray
     gradient: np.ndarray
     points: list[list[np.ndarray]]
+    arcs: list[list[tuple]]
 
 
 @dataclass(frozen=True)
@@ -318,24 +323,25 @@ class MusclePaths:
             angles = {j: np.atleast_1d(self.model.joint_angle(q, j)) for j in self._angle_joints}
             parts += [self._muscle_kinematics(m, q, angles) for m in self._general]
         if len(parts) == 1 and len(parts[0][0]) == self.n_muscles:     # all stacked (in order) or one muscle
-            _, length, gradient, points = parts[0]
+            _, length, gradient, points, arcs = parts[0]
         else:
             length = np.empty((q.shape[0], self.n_muscles))
             gradient = np.empty((q.shape[0], self.n_muscles, self.model.n_q))
-            points = [None] * self.n_muscles
-            for muscles, part_length, part_gradient, part_points in parts:
+            points, arcs = [None] * self.n_muscles, [None] * self.n_muscles
+            for muscles, part_length, part_gradient, part_points, part_arcs in parts:
                 length[:, muscles], gradient[:, muscles] = part_length, part_gradient
-                for m, p in zip(muscles, part_points):
-                    points[m] = p
+                for m, p, a in zip(muscles, part_points, part_arcs):
+                    points[m], arcs[m] = p, a
+        arcs = [[()] * q.shape[0] if a is None else a for a in arcs]
         rate = np.zeros_like(length) if qd is None else (gradient @ np.atleast_2d(qd)[:, :, None])[..., 0]
-        return PathKinematics(length, rate, gradient, points)
+        return PathKinematics(length, rate, gradient, points, arcs)
 
     def _coincident_points(self, m: int) -> InputError:
         return InputError("two consecutive path points coincide", file=self.muscle_set.source,
                           item=f"muscle '{self.names[m]}'", fix="remove the duplicate point")
 
     def _stacked_kinematics(self, q):
-        """(muscles, length (f, n), gradient (f, n, n_q), points) of the stacked muscles."""
+        """(muscles, length (f, n), gradient (f, n, n_q), points, arcs: None) of the stacked muscles."""
         s = self._stacked
         n_f = q.shape[0]
         seg = (q @ s.segment_map + s.segment_offset).reshape(n_f, -1, 3)             # (f, S, 3)
@@ -347,10 +353,11 @@ class MusclePaths:
         u = (seg / seg_len[..., None]).reshape(n_f, -1)
         gradient = (s.gradient_map @ u.T).T.reshape(n_f, len(s.muscles), -1)
         r = (q @ s.position_map + s.position_offset).reshape(n_f, -1, 3)             # (f, K, 3)
-        return s.muscles, length, gradient, [r[:, points] for points in s.point_slices]
+        return s.muscles, length, gradient, [r[:, points] for points in s.point_slices], [None] * len(s.muscles)
 
     def _muscle_kinematics(self, m, q, angles):
-        """([m], length (f, 1), gradient (f, 1, n_q), points) of muscle m (with conditional or moving points)."""
+        """([m], length (f, 1), gradient (f, 1, n_q), points, arcs) of muscle m (with conditional or moving points,
+        or wraps)."""
         pts = self._points[m]
         n_f, n_q = q.shape
         pos = np.empty((n_f, len(pts), 3))
@@ -397,7 +404,7 @@ class MusclePaths:
                 g += w[:, j] @ Jk if Jk.ndim == 2 else np.einsum("fi,fiq->fq", w[:, j], Jk[frames])
             gradient[frames] = g
         points = pos if present.all() else [pos[f][present[f]] for f in range(n_f)]
-        return [m], length[:, None], gradient[:, None], [points]
+        return [m], length[:, None], gradient[:, None], [points], [None]
 
     def _wrapped_kinematics(self, m, q, pos, jac, present):
         """As :meth:`_muscle_kinematics`, for muscle m with wraps: per pattern of present points, the path's
@@ -406,7 +413,7 @@ class MusclePaths:
         parts on surfaces."""
         n_f, n_q = q.shape
         length, gradient = np.empty(n_f), np.empty((n_f, n_q))
-        points = [None] * n_f
+        points, arcs = [None] * n_f, [()] * n_f
         patterns = present[:1] if present.all() else np.unique(present, axis=0)
         for pattern in patterns:
             frames = np.flatnonzero(np.all(present == pattern, axis=1))
@@ -466,12 +473,19 @@ class MusclePaths:
                 n.weight = np.where(n.use[:, None], n.weight, 0.0)
             length[frames] = seg_len.sum(axis=1) + sum(n.surface_after for n in nodes if n.surface_after is not None)
             gradient[frames] = sum(n.gradient() for n in nodes)
+            on_surface = [(k, n) for k, n in enumerate(nodes) if n.surface_after is not None]
+            used = np.array([np.ones(len(frames), bool) if n.use is None else n.use for n in nodes])  # (nodes, f)
+            for j, f in enumerate(frames):
+                through = np.flatnonzero(used[:, j])                     # the nodes the path passes at frame j
+                arcs[f] = tuple((k, n.surface.surface.name, int(through[np.searchsorted(through, k) - 1]),
+                                 int(through[np.searchsorted(through, k + 1) + 1]))
+                                for k, n in on_surface if n.use[j])
             if len(patterns) == 1:
                 points = r
             else:
                 for j, f in enumerate(frames):
                     points[f] = r[j]
-        return [m], length[:, None], gradient[:, None], [points]
+        return [m], length[:, None], gradient[:, None], [points], [arcs]
 
     @staticmethod
     def _settle(nodes: list[_Node], pairs: list) -> None:

@@ -419,7 +419,7 @@ def run(study: ForwardSettings, out: Path) -> dict:
     write_csv(Path(out, "coordinates.csv"), coordinates)
     plots.motion_figure(out, coordinates, muscles, model.moving_joints, names, study.title)
     write_model_scene(out, study.title, model, res.time, res.q, setup.loads, names, res.path_points,
-                      setup.extra_shapes, setup.muscle_set)
+                      setup.extra_shapes, setup.muscle_set, res.path_arcs)
 
     trip = setup.round_trip
     if trip is None:

@@ -552,9 +552,11 @@ def write_results(study: InverseSettings, solved: InverseRun, out: Path, started
         if setup.groups:
             plots.group_figures(out, muscles, setup.groups, contact, study.title)
     if n:   # a run that fails on its first frame has nothing to play back (tables, plots, summary say why)
-        path_points = [p[:n] for p in solved.path_kinematics.points] if solved.path_kinematics else None
+        path_kin = solved.path_kinematics
+        path_points = [p[:n] for p in path_kin.points] if path_kin else None
+        path_arcs = [a[:n] for a in path_kin.arcs] if path_kin else None
         write_model_scene(out, study.title, model, kin.time[:n], kin.q[:n], loads, names, path_points,
-                          muscle_set=setup.muscle_set)
+                          muscle_set=setup.muscle_set, path_arcs=path_arcs)
 
     summary = {
         "title": study.title,

@@ -45,9 +45,6 @@ SURFACE_COLOR = "#4a90d9"
 """The colour wrapping surfaces are drawn in (blue, apart from the bone colour)."""
 SURFACE_OPACITY = 0.35
 """Wrapping surfaces are drawn translucent: the path behind them stays visible."""
-TANGENT_MATCH = 1e-7
-"""[m] Two consecutive path points are a wrap's tangent points when the wrap of their neighbours puts its
-tangent points there within this (the paths settle theirs to 1e-10 m)."""
 
 
 def check_meshes(model: Model) -> None:
@@ -175,9 +172,9 @@ def _surface_frame(model: Model, q: np.ndarray, s: WrapSurface) -> tuple[np.ndar
     return centre, np.stack([e - centre for e in ends], axis=2)
 
 
-def _arc(s: WrapSurface, P: np.ndarray, S: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The wrap of P → S (f, 3) over ``s`` (its frame): tangent points T₁, T₂ (f, 3) where active (NaN elsewhere)
-    and the arc (f, samples, 3) between them (:func:`~pipeline.musculoskeletal.wrapping.cylinder_arc` …)."""
+def _arc(s: WrapSurface, P: np.ndarray, S: np.ndarray, samples: int) -> np.ndarray:
+    """The arc (f, samples, 3) of the wrap of P → S (f, 3) over ``s``, in its frame, from one tangent point to
+    the other (:func:`~pipeline.musculoskeletal.wrapping.cylinder_arc`, ``sphere_arc``, ``ellipsoid_arc``)."""
     quadrant = QUADRANT_SIDES[s.quadrant]
     if s.kind == "cylinder":
         seg = wrap_cylinder(P, S, s.radius, s.length, quadrant)
@@ -188,63 +185,52 @@ def _arc(s: WrapSurface, P: np.ndarray, S: np.ndarray, samples: int) -> tuple[np
     else:
         seg = wrap_ellipsoid(P, S, s.dimensions, quadrant)
         arc = ellipsoid_arc(P, seg, s.dimensions, samples)
-    off = ~seg.active[:, None]
-    return np.where(off, np.nan, seg.t1), np.where(off, np.nan, seg.t2), arc
+    return arc
 
 
-def drawn_path_points(model: Model, muscle_set: MuscleSet | None, q: np.ndarray, path_points,
+def drawn_path_points(model: Model, muscle_set: MuscleSet | None, q: np.ndarray, path_points, path_arcs=None,
                       samples: int = ARC_SAMPLES):
     """The muscle paths as drawn: ``path_points`` (per muscle, per frame, (k, 3) [m] ground; a wrapped path's
-    holds its tangent points, :class:`pipeline.musculoskeletal.paths.PathKinematics`) with, between the two
-    tangent points of each active wrap, its arc on the surface sampled at ``samples`` points (tangent points
-    included): the helix, the great circle, the ellipse. For drawing only: lengths come from the paths.
-
-    A pair of consecutive points is a wrap's when the wrap (over one of the muscle's surfaces) of the points
-    either side of them puts its tangent points there to :data:`TANGENT_MATCH`: at the paths' settled tangent
-    points the wrap of a wrap's neighbours is the wrap itself."""
-    if muscle_set is None or path_points is None or not muscle_set.surfaces:
+    holds its tangent points) with, between the two tangent points of each wrap in use (``path_arcs``:
+    :attr:`pipeline.musculoskeletal.paths.PathKinematics.arcs`), its arc on the surface sampled at ``samples``
+    points (tangent points included): the helix, the great circle, the ellipse, of the wrap of the points either
+    side (at the paths' settled tangent points, the wrap itself). For drawing only: lengths come from the paths.
+    Without ``path_arcs`` (or surfaces) the points are returned as they are."""
+    if muscle_set is None or path_points is None or path_arcs is None or not muscle_set.surfaces:
         return path_points
     q = np.atleast_2d(q)
     surfaces = {s.name: s for s in muscle_set.surfaces}
     drawn = []
-    for muscle, frames in zip(muscle_set.muscles, path_points):
-        names = list(dict.fromkeys(w.surface for w in muscle.wraps))
-        if not names:
-            drawn.append(frames)
-            continue
-        frames = [np.asarray(p, float) for p in frames]
+    for frames, arcs in zip(path_points, path_arcs):
+        inner: dict[int, dict[int, np.ndarray]] = {}                  # frame → tangent point index → arc inside
+        for name in {arc[1] for frame_arcs in arcs for arc in frame_arcs}:
+            s = surfaces[name]
+            wraps = [(f, arc) for f, frame_arcs in enumerate(arcs) for arc in frame_arcs if arc[1] == name]
+            centre, axes = _surface_frame(model, q[[f for f, _ in wraps]], s)
+            P = np.stack([frames[f][before] for f, (_, _, before, _) in wraps]) - centre
+            S = np.stack([frames[f][after] for f, (_, _, _, after) in wraps]) - centre
+            arc = _arc(s, np.einsum("fij,fi->fj", axes, P), np.einsum("fij,fi->fj", axes, S), samples)
+            points = centre[:, None] + np.einsum("fkj,fij->fki", arc[:, 1:-1], axes)
+            for (f, (i, _, _, _)), p in zip(wraps, points):
+                inner.setdefault(f, {})[i] = p
         out = list(frames)
-        for k in sorted({len(p) for p in frames}):
-            rows = np.flatnonzero([len(p) == k for p in frames])
-            r = np.stack([frames[f] for f in rows])                     # (g, k, 3)
-            arcs = {}                                                   # point index → (rows, arc points)
-            for name in names:
-                s = surfaces[name]
-                centre, axes = _surface_frame(model, q[rows], s)
-                x = np.einsum("fij,fki->fkj", axes, r - centre[:, None])   # the points in the surface's frame
-                for i in range(1, k - 2):
-                    T1, T2, arc = _arc(s, x[:, i - 1], x[:, i + 2], samples)
-                    hit = (np.linalg.norm(T1 - x[:, i], axis=1) < TANGENT_MATCH) & \
-                        (np.linalg.norm(T2 - x[:, i + 1], axis=1) < TANGENT_MATCH)
-                    for j in np.flatnonzero(hit):
-                        arcs.setdefault(int(rows[j]), {})[i] = centre[j] + arc[j, 1:-1] @ axes[j].T
-            for f, inner in arcs.items():
-                out[f] = np.concatenate([part for i, point in enumerate(frames[f])
-                                         for part in ([point[None], inner[i]] if i in inner else [point[None]])])
+        for f, at in inner.items():
+            out[f] = np.concatenate([part for i, point in enumerate(np.asarray(frames[f], float))
+                                     for part in ([point[None], at[i]] if i in at else [point[None]])])
         drawn.append(out)
     return drawn
 
 
 def write_model_scene(out: Path, title: str, model: Model, time, q: np.ndarray, loads: Loads, names=(),
                       path_points=None, extra: dict[str, list] | None = None,
-                      muscle_set: MuscleSet | None = None) -> None:
+                      muscle_set: MuscleSet | None = None, path_arcs=None) -> None:
     """``scene.json`` of the model at the coordinates ``q`` (one row per frame of ``time``): its bodies
     (:func:`model_scene`, plus the ``extra`` shapes per link and the wrapping surfaces of ``muscle_set``,
     :func:`surface_shapes`), the muscle paths (wrapped ones along their arcs, :func:`drawn_path_points`) and
     the load arrows."""
     n = len(time)
     arrows = load_arrows(model, q, loads)
-    path_points = drawn_path_points(model, muscle_set, q, path_points)
+    path_points = drawn_path_points(model, muscle_set, q, path_points, path_arcs)
     bodies, muscles, arrows = model_scene(model, q, path_points, names, arrows,
                                           tips=[(ld.link, ld.xyz) for ld in loads.point_loads])
     extra = {link: list(shapes) for link, shapes in (extra or {}).items()}
