@@ -48,6 +48,8 @@ from muscles.thelen2003 import (
     TOE_FORCE,
     TOE_SHAPE,
     Thelen2003Arrays,
+    _eccentric_gain,
+    _threshold,
     active_force_length,
     force_velocity,
     minimum_fiber_length,
@@ -410,6 +412,87 @@ def _fiber_kinetics(muscles: Thelen2003Arrays, fiber_length, mtu_length, activat
     v = muscles.Ldot0 * velocity_of_force(fv, a, muscles.Af, muscles.Flen, muscles.fv_linear_extrap_threshold)
     held = (L <= shortest) & (v <= 0.0)
     return np.where(held, 0.0, v), np.where(held, 1.0, fv), held, clamped, a, f_T
+
+
+_TINY = np.finfo(float).tiny
+"""The smallest normal float: the fiber length below which h/L is not formed (as
+:func:`muscles.thelen2003.pennation_angle`)."""
+
+
+class FiberRates:
+    """:func:`fiber_velocity_and_tendon_force` and :func:`muscles.thelen2003.activation_derivative` of fixed muscles,
+    their per-muscle constants computed once and every curve in one pass of array arithmetic, without argument
+    checks: what the right-hand side of a forward simulation calls thousands of times.
+
+    The equations of :func:`_fiber_kinetics`, with ``L_c = max(L, L_min)`` and ``a_c`` the activation clamped to
+    [minimum_activation, 1]:
+
+        cos α = cos asin(min(h/L_c, sin α_max)) (h = L0 sin α0),   ε = (l_MT − L_c cos α)/l_Ts − 1,
+        f_T = F_toe (exp(k_toe ε̂/ε_toe) − 1)/(e^{k_toe} − 1) + k_lin max(ε − ε_toe, 0),  ε̂ = ε clipped to [0, ε_toe],
+        f_V = (f_T/cos α − f_PE(L_c/L0))/(a_c f_L(L_c/L0)),
+        w = (f̂ − 1)/(1 + f̂/A_f) + (1 + 1/A_f) min(f_V, 0)                 f̂ = f_V clipped to [0, 1]
+          + (f̌ − 1)/(k (F_len − f̌)) + (dw/df_V at θF_len) max(f_V − θF_len, 0)   f̌ = f_V clipped to [1, θF_len],
+        dL/dt = Ldot0 (0.25 + 0.75 a_c) w, and 0 where the fiber is at or below L_min and would shorten:
+
+    each branch of :func:`muscles.thelen2003.tendon_force_strain` and :func:`muscles.thelen2003.velocity_of_force`
+    as a sum of clipped terms that vanish outside it (the curves are continuous at their knees). It agrees with the
+    reference functions to rounding (tests/test_elastic_tendon.py, every branch); on arm26 a call costs a third of
+    theirs.
+
+    Args:
+        muscles: the :class:`muscles.thelen2003.Thelen2003Arrays` (n_muscles,).
+    """
+
+    def __init__(self, muscles: Thelen2003Arrays):
+        m = muscles
+        self.muscles = m
+        n = len(m.L0)
+        self._shortest = minimum_fiber_length(m.L0, m.pennation, m.maximum_pennation_angle)
+        self._floor = np.maximum(self._shortest, _TINY)           # L_c, and h/L_c defined where L_min = 0 (α0 = 0)
+        self._height = m.L0 * np.sin(m.pennation)
+        self._sin_max = np.sin(m.maximum_pennation_angle)
+        self._toe = toe_strain(m.FmaxTendonStrain)
+        self._toe_rate = TOE_SHAPE / self._toe
+        self._toe_scale = np.full(n, TOE_FORCE / math.expm1(TOE_SHAPE))
+        self._k_lin = (1.0 - TOE_FORCE) / (m.FmaxTendonStrain - self._toe)
+        self._passive_rate = m.KshapePassive / m.FmaxMuscleStrain
+        self._passive_scale = np.expm1(m.KshapePassive)
+        self._k = _eccentric_gain(m.Af, m.Flen)
+        self._top, _, slope_top = _threshold(self._k, m.Flen, m.fv_linear_extrap_threshold)
+        self._slope_top = np.where(np.isfinite(slope_top), slope_top, 0.0)   # θ = 1: no extension
+        self._floor_slope = 1.0 + 1.0 / m.Af
+        self._zero, self._one = np.zeros(n), np.ones(n)
+        self._quarter, self._three_quarters = np.full(n, 0.25), np.full(n, 0.75)
+
+    def __call__(self, fiber_length, mtu_length, activation):
+        """(dL/dt [m/s], F_T [N]) at fiber lengths L [m], MTU lengths l_MT [m] and activations a [-], (n_muscles,)
+        or broadcasting (..., n_muscles), as :func:`fiber_velocity_and_tendon_force` gives them."""
+        m, zero, one = self.muscles, self._zero, self._one
+        L = np.maximum(fiber_length, self._floor)
+        a = np.minimum(np.maximum(activation, m.minimum_activation), one)
+        cos = np.cos(np.arcsin(np.minimum(self._height / L, self._sin_max)))
+        strain = (mtu_length - L * cos) / m.tendon_length - one
+        f_T = (self._toe_scale * np.expm1(self._toe_rate * np.minimum(np.maximum(strain, zero), self._toe))
+               + self._k_lin * np.maximum(strain - self._toe, zero))
+        stretch = L / m.L0 - one
+        f_pe = np.expm1(self._passive_rate * np.maximum(stretch, zero)) / self._passive_scale
+        fv = (f_T / cos - f_pe) / (a * np.exp(-(stretch * stretch) / m.KshapeActive))
+        concentric = np.minimum(np.maximum(fv, zero), one)
+        eccentric = np.minimum(np.maximum(fv, one), self._top)
+        w = ((concentric - one) / (one + concentric / m.Af) + self._floor_slope * np.minimum(fv, zero)
+             + (eccentric - one) / (self._k * (m.Flen - eccentric))
+             + self._slope_top * np.maximum(fv - self._top, zero))
+        v = m.Ldot0 * (self._quarter + self._three_quarters * a) * w
+        return np.where((fiber_length <= self._shortest) & (v <= zero), zero, v), m.F0 * f_T
+
+    def activation_derivative(self, activation, excitation):
+        """da/dt [1/s] at activations a and excitations u [-] (n_muscles,): OpenSim's first-order model as
+        :func:`muscles.thelen2003.activation_derivative` gives it (a clamped to [minimum_activation, 1])."""
+        m = self.muscles
+        a = np.minimum(np.maximum(activation, m.minimum_activation), self._one)
+        scale = 0.5 + 1.5 * a
+        tau = np.where(excitation > a, m.activation_time_constant * scale, m.deactivation_time_constant / scale)
+        return (excitation - a) / tau
 
 
 def force_velocity_multiplier(muscles: Thelen2003Arrays, fiber_length, mtu_length, activation, *,

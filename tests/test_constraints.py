@@ -80,3 +80,20 @@ def test_angle_driver_residual_is_wrapped_not_singular_at_pi():
     vals = {"elbow.driver": (np.array([-np.pi + 1e-3]), np.zeros(1), np.zeros(1))}
     assert cs.phi(q, vals)[0, cs.block("elbow.driver").slice][0] == pytest.approx(2e-3, abs=1e-12)
     assert np.linalg.norm(cs.jacobian(q)[0, cs.block("elbow.driver").slice]) > 1.0
+
+
+@pytest.mark.parametrize("with_drivers", [False, True])
+def test_frame_terms_are_phi_jacobian_nu_and_gamma_at_one_state(floating, with_drivers):
+    """The one-state evaluation of the integrator's right-hand side: the structural rows from the quadratic form's
+    non-zeros (no drivers), the driver rows through the frame functions (drivers)."""
+    model, driven = floating
+    cs = driven if with_drivers else ConstraintSet(model, [])
+    vals = values_at(0.7) if with_drivers else {}
+    rng = np.random.default_rng(5)
+    q = model.q_from_joint_angles({"knee": -0.6, "hip_flexion": 0.5}) + 0.01 * rng.standard_normal(model.n_q)
+    qd = rng.standard_normal(model.n_q)
+    phi, J, nu, gamma = cs.frame_terms(q, qd, vals)
+    assert np.array_equal(J, cs.jacobian(q, vals)[0])
+    assert phi == pytest.approx(cs.phi(q, vals)[0], rel=0, abs=1e-14)                 # rounding of ½ qᵀH q
+    assert np.array_equal(nu, cs.nu(q, vals)[0])
+    assert gamma == pytest.approx(cs.gamma(q, qd, vals)[0], rel=1e-14, abs=1e-14)

@@ -326,6 +326,37 @@ def test_the_right_hand_side_pair_is_the_fiber_velocity_and_the_analysed_tendon_
     assert np.array_equal(tendon, analysis.tendon_force)           # read at L_min below it, as OpenSim reads it
 
 
+def test_fiber_rates_are_the_right_hand_side_pair_on_every_branch_to_rounding():
+    """FiberRates (constants once, one pass) against fiber_velocity_and_tendon_force and activation_derivative, on
+    states that reach every branch: slack, toe and linear tendon; f_V below 0, concentric, eccentric and beyond the
+    linear-extension threshold; fibers held at L_min; activations below the floor and at 1."""
+    rng = np.random.default_rng(12)
+    m = MUSCLES
+    shortest = et.minimum_fiber_length(m.L0, m.pennation, m.maximum_pennation_angle)
+    n = 4000
+    L = m.L0 * rng.uniform(0.0, 2.0, (n, len(m.L0)))
+    L[:50] = shortest * rng.uniform(0.5, 1.0, (50, 1))
+    mtu = m.tendon_length + m.L0 * rng.uniform(0.0, 2.5, L.shape)
+    a = np.clip(rng.uniform(-0.1, 1.1, L.shape), 0.0, 1.0)
+    rates = et.FiberRates(m)
+    velocity, tendon = rates(L, mtu, a)
+    reference_velocity, reference_tendon = et.fiber_velocity_and_tendon_force(m, L, mtu, a)
+    clamped = np.maximum(L, shortest)
+    fv = et.force_velocity_multiplier(m, clamped, mtu, np.clip(a, m.minimum_activation, 1.0))
+    strain = (mtu - clamped * np.cos(m.pennation_angle(clamped))) / m.tendon_length - 1.0
+    top = m.fv_linear_extrap_threshold * m.Flen
+    for reached in (fv < 0.0, (fv > 0.0) & (fv < 1.0), (fv > 1.0) & (fv < top), fv > top, strain < 0.0,
+                    (strain > 0.0) & (strain < th.toe_strain(m.FmaxTendonStrain)),
+                    strain > th.toe_strain(m.FmaxTendonStrain), (L <= shortest) & (reference_velocity == 0.0)):
+        assert reached.sum() > 20
+    assert np.all(np.abs(velocity - reference_velocity) <= 1e-11 * np.abs(reference_velocity))
+    assert np.all(np.abs(tendon - reference_tendon) <= 1e-14 * np.maximum(reference_tendon, m.F0))     # [N]
+    u = rng.uniform(0.0, 1.0, L.shape)
+    assert np.array_equal(rates.activation_derivative(a, u),
+                          th.activation_derivative(a, u, m.activation_time_constant, m.deactivation_time_constant,
+                                                   m.minimum_activation))
+
+
 def test_muscle_analysis_reports_no_active_force_from_a_fiber_held_at_its_minimum_length():
     m = ARM26_MUSCLES
     shortest = th.minimum_fiber_length(m.L0, m.pennation, m.maximum_pennation_angle)

@@ -53,6 +53,7 @@ when no energy enters (all F_CE = 0) it is the energy error itself.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -248,11 +249,20 @@ class ElasticTendonMuscles:
         paths: the muscle set's :class:`pipeline.musculoskeletal.paths.MusclePaths`.
         thelen: its :class:`muscles.thelen2003.Thelen2003Arrays`.
         activation: a(t), or the excitations u(t) held by an ActivationSource of ``interpolation="excitation"``.
+        rates: derived, the muscles' :class:`muscles.elastic_tendon.FiberRates` (their constants computed once).
     """
 
     paths: MusclePaths
     thelen: thelen2003.Thelen2003Arrays
     activation: ActivationSource
+    rates: elastic_tendon.FiberRates = field(init=False, repr=False, compare=False)
+    _held: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "rates", elastic_tendon.FiberRates(self.thelen))
+        if self.excitation_driven:      # the sample times, and each row's excitation clamped as OpenSim clamps it
+            u = np.clip(self.activation.excitation, self.thelen.minimum_activation, 1.0)
+            object.__setattr__(self, "_held", (self.activation.time.tolist(), u))
 
     @property
     def excitation_driven(self) -> bool:
@@ -274,18 +284,18 @@ class ElasticTendonMuscles:
 
     def forces(self, t, q, qd, z):
         """(g_muscle (n_q,) = −Σ_m ∂Lp_m/∂q F_T,m [N], ż = (dL/dt [m/s], da/dt [1/s] when excitation-driven)):
-        the :class:`pipeline.multibody.forward_dynamics.InternalStates` right-hand side."""
-        th, n = self.thelen, len(self.thelen.F0)
-        kin = self.paths.kinematics(q[None], qd[None])
+        the :class:`pipeline.multibody.forward_dynamics.InternalStates` right-hand side (the path rates do not
+        enter: the fiber velocity is the equilibrium's)."""
+        n = len(self.thelen.F0)
+        kin = self.paths.kinematics(q[None])
         L, a = z[:n], self.activations(t, z)
-        v, tendon = elastic_tendon.fiber_velocity_and_tendon_force(th, L, kin.length[0], a, check=False)
-        g = -kin.gradient[0].T @ tendon
+        v, tendon = self.rates(L, kin.length[0], a)
+        g = -(kin.gradient[0].T @ tendon)
         if not self.excitation_driven:
             return g, v
-        u = np.clip(self.activation.held_excitation(t), th.minimum_activation, 1.0)     # as OpenSim clamps it
-        da = thelen2003.activation_derivative(a, u, th.activation_time_constant, th.deactivation_time_constant,
-                                              th.minimum_activation)
-        return g, np.concatenate([v, da])
+        times, held = self._held
+        u = held[max(bisect.bisect_right(times, t) - 1, 0)]        # ActivationSource.held_excitation's row
+        return g, np.concatenate([v, self.rates.activation_derivative(a, u)])
 
 
 def _joint_angles_and_rates(model: Model, Q, QD):

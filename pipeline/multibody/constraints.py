@@ -222,6 +222,8 @@ class ConstraintSet:
         self._row_sum = sp.csr_matrix((np.ones(len(flat)), (np.arange(len(flat)), self._rows)), shape=(len(flat), ns))
         self._B = B
         self._c = self._structural_phi(np.zeros((1, nq)))[0] if nq else np.zeros(0)
+        entries = self._values_map.tocoo()                        # one state: the map's (entry, column, value)
+        self._map_entry, self._map_column, self._map_value = entries.row, entries.col, entries.data
 
     def _structural_values(self, q, offset: bool = True) -> np.ndarray:
         """Φq's structural non-zeros (n, nnz) at q (n, n_q): (H q + B) there, or H q without ``offset``."""
@@ -231,6 +233,28 @@ class ConstraintSet:
     def _row_products(self, values, x) -> np.ndarray:
         """Σ_c values[r, c]·x[c] per structural row (n, n_struct), from the non-zeros ``values`` (n, nnz)."""
         return np.asarray((values * x[:, self._cols]) @ self._row_sum)
+
+    def frame_terms(self, q, qd, values: dict | None = None):
+        """(Φ, Φq, ν, γ) at one state q, q̇ (n_q,) each: ``phi``, ``jacobian``, ``nu`` and ``gamma`` of that frame,
+        (n_rows,), (n_rows, n_q), (n_rows,), (n_rows,), for an integrator's right-hand side.
+
+        The rigid-body and joint rows are quadratic in q (:meth:`_build_quadratic`): Φq = H q + B from the
+        map's non-zeros, then ``φ = ½ (Φq + B) q + c`` (= ½ qᵀH q + B q + c) and ``γ = −(H q̇) q̇``, with no
+        per-call sparse-matrix objects (scipy's cost 10–15 µs a product against 1–2 µs of arithmetic on arm26).
+        Coupled joints and drivers take the frame paths of :meth:`phi`, :meth:`jacobian`, :meth:`nu` and
+        :meth:`gamma`."""
+        q, qd = np.asarray(q, float), np.asarray(qd, float)
+        if self._coupled or self.n_rows > self._n_struct:
+            values = {} if values is None else values
+            return (self.phi(q[None], values)[0], self.jacobian(q[None], values)[0], self.nu(q[None], values)[0],
+                    self.gamma(q[None], qd[None], values)[0])
+        nnz = len(self._values_offset)
+        J = np.zeros((self.n_rows, self.n_q))
+        J[self._rows, self._cols] = self._values_offset + np.bincount(
+            self._map_entry, self._map_value * q[self._map_column], minlength=nnz)
+        curvature = np.bincount(self._map_entry, self._map_value * qd[self._map_column], minlength=nnz)   # H q̇
+        gamma = -np.bincount(self._rows, curvature * qd[self._cols], minlength=self.n_rows)
+        return 0.5 * ((J + self._B) @ q) + self._c, J, np.zeros(self.n_rows), gamma
 
     def phi(self, q, values: dict) -> np.ndarray:
         """Φ(q, t) (n, n_rows) for q (n, n_q); ``values``: driver name → per-frame arrays (see kinematics)."""
