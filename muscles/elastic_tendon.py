@@ -326,8 +326,9 @@ def _moving_residual_of_columns(L, ml, ml_rate, a, *columns):
 
 
 SHARED_VELOCITY_ITERATIONS = 60
-"""Fixed-point iterations of :func:`_shared_force_velocity`: its f_V stops changing (1 ulp) within 40 on arm26 and
-the test muscles, fibers ±10 % off equilibrium and MTU rates up to 0.5 m/s; the last change is checked."""
+"""Fixed-point iterations of :func:`_shared_force_velocity` at most: its f_V stops changing (1 ulp) within 40 on arm26
+and the test muscles, fibers ±10 % off equilibrium and MTU rates up to 0.5 m/s; the last change is checked. The
+iteration stops early at an exact fixed point (at once where dl_MT/dt = 0: f_V = 1)."""
 
 _SIGNIFICANT = np.finfo(float).eps ** 0.875
 """SimTK::SignificantReal (eps^(7/8) ≈ 2e-14): below it OpenSim takes a sum of stiffnesses [N/m] for zero."""
@@ -360,6 +361,8 @@ def _shared_force_velocity(L, ml, ml_rate, a, F0, L0, tendon_slack, pennation, m
         share = np.where(taut & (np.abs(total) > _SIGNIFICANT), k_fiber / np.where(total == 0.0, 1.0, total), 1.0)
         fiber_rate = cos * (ml_rate - share * ml_rate)
         fv = force_velocity(fiber_rate / Ldot0, a, Af, Flen, threshold)
+        if np.array_equal(fv, previous):        # a fixed point to the last bit: further passes repeat it exactly
+            break
     if np.any(np.abs(fv - previous) > 1e-12):
         raise ArithmeticError("initial fiber equilibrium: the stiffness-shared force-velocity multiplier did not "
                               f"converge in {SHARED_VELOCITY_ITERATIONS} iterations")
