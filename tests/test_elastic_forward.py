@@ -12,6 +12,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from muscles import elastic_tendon, thelen2003
 from pipeline.analyses.muscle_forward_dynamics import (
     ELASTIC_INTEGRATOR,
     ElasticTendonMuscles,
@@ -116,6 +117,32 @@ def test_an_excitation_below_the_floor_holds_the_activation_at_the_floor():
     assert np.array_equal(z[6:], thelen.minimum_activation)             # a(t0) = 0 is read at the floor
     _, rates = muscles.forces(0.0, q0, np.zeros_like(q0), z)
     assert np.array_equal(rates[6:], np.zeros(6))
+
+
+def test_the_muscle_term_is_the_tendon_force_along_the_paths_and_the_equilibrium_rates():
+    """ElasticTendonMuscles.forces (the integrator's right-hand side, muscles.elastic_tendon.FiberRates) against
+    the reference functions at a state off equilibrium: g = −Σ ∂Lp/∂q F_T, the equilibrium fiber velocity, and
+    Thelen2003's activation rate under the held excitation clamped to [minimum_activation, 1]."""
+    model = load_model(ROBOTS / "arm26" / "arm26.urdf")
+    muscle_set = load_muscle_set(ROBOTS / "arm26" / "muscles.toml")
+    thelen = muscle_set.thelen2003_arrays()
+    paths = MusclePaths(model, muscle_set)
+    u = np.array([[0.0, 0.2, 0.5, 0.7, 1.0, 1.2], [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]])
+    source = ActivationSource(tuple(paths.names), np.array([0.0, 1.0]), np.full((2, 6), 0.3), "excitation", u)
+    muscles = ElasticTendonMuscles(paths, thelen, source)
+    q = model.q_from_joint_angles({"r_shoulder_elev": 0.4, "r_elbow_flex": 1.1})
+    qd = np.linspace(-1.0, 1.0, model.n_q)
+    z = muscles.initial_states(0.0, q, np.zeros_like(q)) * np.concatenate([np.linspace(0.9, 1.1, 6), np.ones(6)])
+    g, rates = muscles.forces(0.5, q, qd, z)
+    kin = paths.kinematics(q[None])
+    velocity, tendon = elastic_tendon.fiber_velocity_and_tendon_force(thelen, z[:6], kin.length[0], z[6:])
+    assert np.abs(velocity).min() > 1e-3                                 # [m/s]: off equilibrium
+    assert g == pytest.approx(-kin.gradient[0].T @ tendon, rel=1e-13, abs=1e-10)     # [N]
+    assert rates[:6] == pytest.approx(velocity, rel=1e-12, abs=0.0)
+    held = np.clip(u[0], thelen.minimum_activation, 1.0)
+    assert np.array_equal(rates[6:], thelen2003.activation_derivative(z[6:], held, thelen.activation_time_constant,
+                                                                      thelen.deactivation_time_constant,
+                                                                      thelen.minimum_activation))
 
 
 @pytest.fixture(scope="module")

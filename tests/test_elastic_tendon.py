@@ -357,6 +357,24 @@ def test_fiber_rates_are_the_right_hand_side_pair_on_every_branch_to_rounding():
                                                    m.minimum_activation))
 
 
+def test_fiber_rates_without_a_linear_extension_follow_the_eccentric_curve_to_its_asymptote():
+    """fv_linear_extrap_threshold = 1: no linear extension (dw/df_V infinite at F_len), the eccentric branch all the
+    way up to F_len, where the reference functions and FiberRates agree."""
+    m = th.thelen2003_arrays(ARM26[:1], [th.Thelen2003Parameters(fv_linear_extrap_threshold=1.0)])
+    L = np.full((200, 1), 0.9 * m.L0[0])
+    a = np.full_like(L, 0.5)
+    target = np.linspace(1.01, 0.999 * m.Flen[0], 200)[:, None]        # the f_V wanted, up to near F_len
+    cos = np.cos(m.pennation_angle(L))
+    f_l, f_pe = th.active_force_length(L / m.L0, m.KshapeActive), m.passive_force(L) / m.F0
+    tendon_strain = np.array([[brentq(lambda e, f=f: th.tendon_force_strain(e, m.FmaxTendonStrain[0]) - f, 0.0, 1.0)]
+                              for f in ((a * f_l * target + f_pe) * cos).ravel()]).reshape(L.shape)
+    mtu = (1.0 + tendon_strain) * m.tendon_length + L * cos
+    velocity, _ = et.FiberRates(m)(L, mtu, a)
+    reference = et.fiber_velocity(m, L, mtu, a)
+    assert np.all(np.isfinite(velocity)) and np.all(np.diff(velocity[:, 0]) > 0.0)
+    assert np.all(np.abs(velocity - reference) <= 1e-11 * np.abs(reference))
+
+
 def test_muscle_analysis_reports_no_active_force_from_a_fiber_held_at_its_minimum_length():
     m = ARM26_MUSCLES
     shortest = th.minimum_fiber_length(m.L0, m.pennation, m.maximum_pennation_angle)

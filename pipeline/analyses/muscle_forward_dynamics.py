@@ -39,8 +39,11 @@ motion's tenths of a second) and far larger for a short stiff tendon, where an e
 stability limit. So
 :data:`ELASTIC_INTEGRATOR` is LSODA, which switches between Adams and BDF (finite-difference Jacobian) as the
 stiffness asks, and works whatever the tendons. On arm26 at rtol 1e-8 the stiffness does not yet limit an
-explicit step: DOP853 takes 4109 evaluations for the 1 s of benchmarks/forward_rig.py, LSODA 11066 (its lower
-order and its Jacobians), so DOP853 is the faster choice there (``IntegratorSettings(method="DOP853")``).
+explicit step: DOP853 takes about 4300 evaluations for the 1 s of benchmarks/forward_rig.py, LSODA about 10700 (its
+lower order and its Jacobians), so DOP853 is the faster choice there (``IntegratorSettings(method="DOP853")``). An
+evaluation costs about 120 µs on arm26 (ElasticTendonMuscles.forces: the paths, then
+:class:`muscles.elastic_tendon.FiberRates`; the constraint terms from
+:meth:`pipeline.multibody.constraints.ConstraintSet.frame_terms`).
 No fatigue and no energy balance with elastic tendons.
 
 Energy (:class:`MuscleForwardResult`): ``E = ½ q̇ᵀ M q̇ − g_gᵀ q − Σ F_load·r_load
