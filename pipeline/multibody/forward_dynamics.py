@@ -234,8 +234,7 @@ def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces:
     dp, dv = np.empty(len(t_eval)), np.empty(len(t_eval))
     for k, t in enumerate(t_eval):
         QDD[k], LAM[k], _ = derivatives(t, Y[k])
-        values = _values_at(cs, motion, t)
-        dp[k] = np.abs(cs.phi(Q[k][None], values)).max() if nc else 0.0
-        dv[k] = np.abs(cs.jacobian(Q[k][None], values)[0] @ QD[k] - cs.nu(Q[k][None], values)[0]).max() \
-            if nc else 0.0
+        phi, J, nu, _ = cs.frame_terms(Q[k], QD[k], _values_at(cs, motion, t))
+        dp[k] = np.abs(phi).max() if nc else 0.0
+        dv[k] = np.abs(J @ QD[k] - nu).max() if nc else 0.0
     return ForwardResult(t_eval, Q, QD, QDD, LAM, dp, dv, count[0], None if internal is None else Y[:, 2 * nq:])
