@@ -97,3 +97,14 @@ def test_max_step_caps_the_integrator_steps(arm):
     capped = forward_dynamics(cs, q0, np.zeros(model.n_q), (0.0, 1.0), t, settings=IntegratorSettings(max_step=0.005))
     assert capped.n_evaluations >= 12 * 200 > 2 * free.n_evaluations
     assert np.abs(capped.q - free.q).max() < 1e-8
+
+
+def test_a_singular_kkt_matrix_ends_the_integration_as_a_failure_naming_the_time(arm, monkeypatch):
+    import pipeline.multibody.forward_dynamics as fd
+
+    model, cs = arm
+    singular = lambda A, b: (None, None, np.zeros_like(b), 1)   # noqa: E731  (dgesv's info > 0: U is singular)
+    monkeypatch.setattr(fd.lapack, "dgesv", singular)
+    q0 = model.q_from_joint_angles({"shoulder": 0.5, "elbow": 1.0})
+    with pytest.raises(RuntimeError, match=r"KKT matrix of Eq\. 3\.57 is singular at t = 0 s"):
+        forward_dynamics(cs, q0, np.zeros(model.n_q), (0.0, 0.1))

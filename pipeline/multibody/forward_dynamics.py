@@ -189,7 +189,8 @@ def forward_dynamics(cs: ConstraintSet, q0, qd0, t_span, t_eval=None, *, forces:
         KKT[nq:, :nq] = J
         x, info = lapack.dgesv(KKT, rhs)[2:]      # LAPACK's LU directly: 12 µs against np.linalg.solve's 18 (arm26)
         if info > 0:
-            raise np.linalg.LinAlgError(f"the KKT matrix of Eq. 3.57 is singular at t = {t:.6g} s")
+            raise RuntimeError(f"the KKT matrix of Eq. 3.57 is singular at t = {t:.6g} s (dependent constraints "
+                               "or drivers)")
         return x[:nq], x[nq:]
 
     def derivatives(t, y):
