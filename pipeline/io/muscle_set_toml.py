@@ -83,6 +83,8 @@ def _surface_table(s: WrapSurface) -> dict:
     table = {"name": s.name, "kind": s.kind, "link": s.link, "xyz": _numbers(s.xyz), "rotation": _numbers(s.rotation)}
     if s.kind == "ellipsoid":
         table["dimensions"] = _numbers(s.dimensions)
+    elif s.kind == "torus":
+        table |= {"inner_radius": number(s.inner_radius), "outer_radius": number(s.outer_radius)}
     else:
         table["radius"] = number(s.radius)
     if s.kind == "cylinder":

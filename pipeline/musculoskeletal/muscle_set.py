@@ -37,12 +37,13 @@ muscles give their Thelen parameters in a ``thelen2003`` table under OpenSim's p
 (OpenSim 4.6's default for each one omitted, here or in ``[defaults] thelen2003``).
 
 A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`; OpenSim's
-WrapCylinder, WrapSphere and WrapEllipsoid), declared once in the set and named by the muscles that wrap over them, in
-the order they apply::
+WrapCylinder, WrapSphere, WrapEllipsoid and WrapTorus), declared once in the set and named by the muscles that
+wrap over them, in the order they apply::
 
     [[surface]]
     name = "TRI"
-    kind = "cylinder"             # or "sphere", "ellipsoid" (then dimensions = [a, b, c], no radius)
+    kind = "cylinder"             # or "sphere", "ellipsoid" (then dimensions = [a, b, c], no radius), "torus"
+                                  # (then inner_radius, the tube's, and outer_radius, its centre circle's)
     link = "arm"
     xyz = [0.0028, -0.2919, -0.0069]      # the surface's centre in the link frame [m]
     rotation = [-0.14, -0.0063, 0.155]    # body-fixed X-Y-Z angles of its axes in the link [rad]
@@ -117,8 +118,11 @@ class PathPoint:
         return self.table()(np.clip(float(joint_values[joint]), q[0], q[-1]))
 
 
-SURFACE_KINDS = ("cylinder", "sphere", "ellipsoid")
+SURFACE_KINDS = ("cylinder", "sphere", "ellipsoid", "torus")
 """The wrapping surfaces a muscle set may declare."""
+
+TORUS_KEYS = ("inner_radius", "outer_radius")
+"""A torus's shape keys in its ``[[surface]]`` table, both required [m]."""
 
 
 @dataclass(frozen=True)
@@ -127,7 +131,8 @@ class WrapSurface:
     ``rotation`` [rad]) in the link frame; a cylinder's or sphere's ``radius`` [m] (NaN for an ellipsoid);
     a cylinder's ``length`` along its z axis [m]; ``quadrant``, a key of
     :data:`~pipeline.musculoskeletal.wrapping.QUADRANT_SIDES`; an ellipsoid's semi-axes ``dimensions``
-    along its x, y, z [m]."""
+    along its x, y, z [m]; a torus's ``inner_radius`` (its tube's) and ``outer_radius`` (the circle of the tube's
+    centre, about its z axis in its plane z = 0) [m], NaN for the other kinds."""
 
     name: str
     kind: str
@@ -138,6 +143,8 @@ class WrapSurface:
     length: float = math.inf
     quadrant: str = "all"
     dimensions: tuple[float, float, float] | None = None
+    inner_radius: float = math.nan
+    outer_radius: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -375,21 +382,29 @@ MOVING_TABLE = KeyTable("`moving` (of a path point)",
 ))
 
 SURFACE_TABLE = KeyTable("`[[surface]]`",
-                         "A wrapping surface fixed in a link (OpenSim's WrapCylinder, WrapSphere, WrapEllipsoid; "
-                         "`pipeline.musculoskeletal.wrapping`): a path that would pass through it goes around it, "
-                         "by the shortest way on the side its `quadrant` allows.", (
+                         "A wrapping surface fixed in a link (OpenSim's WrapCylinder, WrapSphere, WrapEllipsoid, "
+                         "WrapTorus; `pipeline.musculoskeletal.wrapping`): a path that would pass through it goes "
+                         "around it, by the shortest way on the side its `quadrant` allows (a torus: through its "
+                         "hole).", (
     Key("name", "string", "the surface's name, unique in the set, which a muscle's `wraps` names"),
     Key("kind", "string", "the surface's shape", allowed=" \\| ".join(f'`"{k}"`' for k in SURFACE_KINDS)),
     Key("link", "string", "the URDF link the surface is fixed in"),
     Key("xyz", "3 numbers", "the surface's centre in the link's frame", "m"),
     Key("rotation", "3 numbers", "body-fixed X-Y-Z angles of the surface's axes in the link's frame (a cylinder's "
         "axis is its z)", "rad"),
-    Key("radius", "number", "radius (cylinder, sphere)", "m", "none for an ellipsoid, **required** otherwise", "> 0"),
+    Key("radius", "number", "radius (cylinder, sphere)", "m", "none for an ellipsoid or torus, **required** otherwise",
+        "> 0"),
     Key("length", "number", "length along the axis (cylinder only)", "m", "none for a sphere or ellipsoid, "
         "**required** for a cylinder", "> 0"),
     Key("dimensions", "3 numbers", "semi-axes a, b, c (ellipsoid only)", "m", "none for a cylinder or sphere, "
         "**required** for an ellipsoid", "> 0"),
-    Key("quadrant", "string", "the side the path passes on (OpenSim's quadrant)", default='`"all"`',
+    Key("inner_radius", "number", "the radius of the torus's tube (torus only; OpenSim's inner_radius)", "m",
+        "none for the other kinds, **required** for a torus", "> 0"),
+    Key("outer_radius", "number", "the radius of the circle of the tube's centre, about the torus's z axis in its "
+        "plane z = 0 (torus only; OpenSim's outer_radius)", "m", "none for the other kinds, **required** for a "
+        "torus", "> inner_radius"),
+    Key("quadrant", "string", "the side the path passes on (OpenSim's quadrant; on a torus, the side of the torus "
+        "where the path may meet its tube)", default='`"all"`',
         allowed=" \\| ".join(f'`"{q}"`' for q in QUADRANT_SIDES)),
 ))
 
@@ -539,8 +554,8 @@ def _surfaces(file, entries) -> tuple[WrapSurface, ...]:
         _known_fields(file, item, e, SURFACE_TABLE.names)
         if name in {s.name for s in out}:
             raise InputError("defined twice", file=file, item=item, fix="give each surface its own name")
-        shape = "dimensions" if e.get("kind") == "ellipsoid" else "radius"
-        missing = [f for f in ("kind", "link", "xyz", "rotation", shape) if f not in e]
+        shape = {"ellipsoid": ("dimensions",), "torus": TORUS_KEYS}.get(e.get("kind"), ("radius",))
+        missing = [f for f in ("kind", "link", "xyz", "rotation", *shape) if f not in e]
         if missing:
             raise InputError(f"missing {', '.join(missing)}", file=file, item=item)
         if e["kind"] not in SURFACE_KINDS:
@@ -549,6 +564,23 @@ def _surfaces(file, entries) -> tuple[WrapSurface, ...]:
         if e.get("quadrant", "all") not in QUADRANT_SIDES:
             raise InputError(f"unknown quadrant {e['quadrant']!r}", file=file, item=item,
                              fix="use " + ", ".join(f'"{c}"' for c in QUADRANT_SIDES))
+        torus = e["kind"] == "torus"
+        if torus and any(f in e for f in ("radius", "length", "dimensions")):
+            raise InputError("a torus has inner_radius and outer_radius [m], no radius, length or dimensions",
+                             file=file, item=item)
+        if not torus and any(f in e for f in TORUS_KEYS):
+            raise InputError("only a torus has inner_radius and outer_radius", file=file, item=item,
+                             fix='set kind = "torus", or give a radius (cylinder, sphere) or dimensions (ellipsoid)')
+        if torus:
+            inner, outer = (_number(file, item, f, e[f]) for f in TORUS_KEYS)
+            if not 0 < inner < outer:
+                raise InputError(f"a torus needs 0 < inner_radius < outer_radius [m], got {inner} and {outer}",
+                                 file=file, item=item, fix="inner_radius is the tube's radius, outer_radius the "
+                                                           "radius of the circle of the tube's centre")
+            out.append(WrapSurface(name, "torus", str(e["link"]), _triple(file, item, "xyz", e["xyz"]),
+                                   _triple(file, item, "rotation", e["rotation"]), math.nan,
+                                   quadrant=e.get("quadrant", "all"), inner_radius=inner, outer_radius=outer))
+            continue
         if ("length" in e) != (e["kind"] == "cylinder"):
             raise InputError("a cylinder needs a length [m], a sphere or ellipsoid has none", file=file, item=item)
         if ("radius" in e) == (e["kind"] == "ellipsoid") or ("dimensions" in e) != (e["kind"] == "ellipsoid"):

@@ -26,7 +26,8 @@ the path as points fixed in the surface's link at their current place: the part 
 length to L but nothing to ``∂L/∂q``, exact since L is a minimum over the tangent points (envelope
 theorem, :mod:`~pipeline.musculoskeletal.wrapping`); so the generalised force ``−(∂L/∂q)ᵀ F`` of
 Eq. 3.28–3.34 holds with T₁, T₂ among the moving points, and the surface's link takes the reaction
-``F (u_in − u_out)`` at each of them.
+``F (u_in − u_out)`` at each of them. A torus wrap's length changes also with the turning of OpenSim's cylinder
+with the points either side: that part of its gradient is added to their weights (:func:`_add_surface_turning`).
 
 Everything is vectorised over frames: the kinematics of a whole motion is
 known before the per-frame optimisation starts. The muscles whose points are all
@@ -50,7 +51,7 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.natural_coordinates import GROUND_BODY, Model
 from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint, WrapSurface
-from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES, wrap_cylinder, wrap_ellipsoid, wrap_sphere
+from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES, wrap_cylinder, wrap_ellipsoid, wrap_sphere, wrap_torus
 
 
 @dataclass(frozen=True)
@@ -125,24 +126,27 @@ class _BoundSurface:
 
     def within_reach(self, P, S, centre) -> np.ndarray:
         """(f,) whether the segment P → S (f, 3) [m] comes, at each frame, within the sphere round the surface
-        (centre (f, 3)) that holds it. A wrap applies only there (OpenSim would also wrap a segment that passes
+        (centre (f, 3)) that holds it (a torus: of radius outer + inner; OpenSim's unbounded cylinder for it could catch
+        a segment beyond). A wrap applies only there (OpenSim would also wrap a segment that passes
         a constrained quadrant's wrong side without cutting the surface: that case is not reproduced), and
         the test is per frame so that a frame's path does not depend on the other frames computed with it."""
         s = self.surface
-        reach = {"cylinder": math.hypot(s.radius, s.length / 2), "sphere": s.radius}.get(
-            s.kind, max(s.dimensions or (0.0,)))
+        reach = {"cylinder": math.hypot(s.radius, s.length / 2), "sphere": s.radius,
+                 "torus": s.outer_radius + s.inner_radius}.get(s.kind, max(s.dimensions or (0.0,)))
         d = S - P
         t = np.clip(((centre - P) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
         return np.linalg.norm(P + t[:, None] * d - centre, axis=1) < reach
 
     def wrap(self, P, S):
-        """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere`` or ``wrap_ellipsoid`` of
-        local P, S (f, 3)."""
+        """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere``, ``wrap_ellipsoid`` or
+        ``wrap_torus`` of local P, S (f, 3)."""
         s = self.surface
         if s.kind == "cylinder":
             return wrap_cylinder(P, S, s.radius, s.length, QUADRANT_SIDES[s.quadrant])
         if s.kind == "ellipsoid":
             return wrap_ellipsoid(P, S, s.dimensions, QUADRANT_SIDES[s.quadrant])
+        if s.kind == "torus":
+            return wrap_torus(P, S, s.inner_radius, s.outer_radius, QUADRANT_SIDES[s.quadrant])
         return wrap_sphere(P, S, s.radius, QUADRANT_SIDES[s.quadrant])
 
 
@@ -154,20 +158,46 @@ SETTLE_PASSES = 30
 """The most passes over the wraps of one path (:meth:`MusclePaths._settle`)."""
 
 
-def _neighbour(nodes: list, i: int, step: int) -> np.ndarray:
-    """(f, 3) [m] per frame, the position of the nearest node beyond ``nodes[i]`` in direction ``step`` (±1)
-    that the path passes through at that frame (a tangent point of a wrap unused there stands on another
-    node: it is skipped). The path's first and last nodes are points of it, used at every frame."""
-    position = np.empty_like(nodes[i].position)
-    found = np.zeros(len(position), dtype=bool)
+def _neighbour_index(nodes: list, i: int, step: int) -> np.ndarray:
+    """(f,) per frame, the index of the nearest node beyond ``nodes[i]`` in direction ``step`` (±1) that the path
+    passes through at that frame (a tangent point of a wrap unused there stands on another node: it is
+    skipped). The path's first and last nodes are points of it, used at every frame."""
+    index = np.full(len(nodes[i].position), -1)
     k = i
-    while not found.all():
+    while (index < 0).any():
         k += step
-        here = np.ones_like(found) if nodes[k].use is None else nodes[k].use
-        take = here & ~found
-        position[take] = nodes[k].position[take]
-        found |= here
+        here = np.ones(len(index), dtype=bool) if nodes[k].use is None else nodes[k].use
+        index[here & (index < 0)] = k
+    return index
+
+
+def _neighbour(nodes: list, i: int, step: int) -> np.ndarray:
+    """(f, 3) [m] per frame, the position of the node :func:`_neighbour_index` names."""
+    index = _neighbour_index(nodes, i, step)
+    position = np.empty_like(nodes[i].position)
+    for k in np.unique(index):
+        position[index == k] = nodes[k].position[index == k]
     return position
+
+
+def _add_surface_turning(nodes: list, bound, centre, axes, n1) -> None:
+    """A torus wrap's length also changes with the turning of OpenSim's cylinder with the path's points either
+    side of it (:func:`~pipeline.musculoskeletal.wrapping.wrap_torus`: its ``d_first``, ``d_last`` hold it): the
+    part of ∂L/∂P, ∂L/∂S beyond the unit vectors along the straight parts is added to those points' weights, and
+    taken from the surface's link at the same places (the turning follows P and S relative to the surface), at the
+    frames where the wrap is in use."""
+    i = nodes.index(n1)
+    before, after = _neighbour_index(nodes, i, -1), _neighbour_index(nodes, i + 1, +1)
+    local_P, local_S = (np.einsum("fij,fi->fj", axes, _neighbour(nodes, i + (step > 0), step) - centre)
+                        for step in (-1, +1))
+    seg = bound.wrap(local_P, local_S)
+    on = (n1.use & seg.active)[:, None]
+    for index, d, end, point in ((before, seg.d_first, seg.t1, local_P), (after, seg.d_last, seg.t2, local_S)):
+        extra = np.where(on, np.einsum("fij,fj->fi", axes, d - (point - end) / np.linalg.norm(
+            np.where(on, point - end, 1.0), axis=1, keepdims=True)), 0.0)
+        for k in np.unique(index):
+            nodes[k].weight = nodes[k].weight + np.where((index == k)[:, None], extra, 0.0)
+        n1.link_weights.append((-extra, point))
 
 
 class _Node:
@@ -184,6 +214,7 @@ class _Node:
         self.surface, self.local, self.use, self.fallback = surface, local, use, fallback
         self.surface_after = None
         self.weight = None
+        self.link_weights = []                  # (weight (f, 3), place (f, 3) in the surface's frame) on its link
         _Node.created += 1
         self.order = _Node.created
 
@@ -193,9 +224,13 @@ class _Node:
         if self.surface is None:
             return w @ self.jacobian if self.jacobian.ndim == 2 else np.einsum("fi,fiq->fq", w, self.jacobian)
         b = self.surface
-        xyz = b.centre + self.local @ b.rotation.T                     # in the link frame
-        # Σ_c xyz_c wᵀ dC[c] as one product: (xyz ⊗ w) (f, 9) by dC (9, n_q)
-        return w @ b.C_origin + (xyz[:, :, None] * w[:, None, :]).reshape(len(w), 9) @ b.dC.reshape(9, -1)
+        out = 0.0
+        for weight, local in [(w, self.local), *self.link_weights]:
+            xyz = b.centre + local @ b.rotation.T                      # in the link frame
+            # Σ_c xyz_c wᵀ dC[c] as one product: (xyz ⊗ w) (f, 9) by dC (9, n_q)
+            out = out + weight @ b.C_origin + (xyz[:, :, None] * weight[:, None, :]).reshape(len(w), 9) @ \
+                b.dC.reshape(9, -1)
+        return out
 
 
 @dataclass(frozen=True)
@@ -468,6 +503,9 @@ class MusclePaths:
             weights[:, :-1] -= u
             for k, n in enumerate(nodes):
                 n.weight = weights[:, k]
+            for bound, centre, axes, n1, _ in pairs:
+                if bound.surface.kind == "torus":
+                    _add_surface_turning(nodes, bound, centre, axes, n1)
             for n in sorted((n for n in nodes if n.fallback is not None), key=lambda n: -n.order):
                 n.fallback.weight = n.fallback.weight + np.where(n.use[:, None], 0.0, n.weight)
                 n.weight = np.where(n.use[:, None], n.weight, 0.0)

@@ -1,5 +1,6 @@
 """Shortest paths over wrapping surfaces: cylinder (helix geodesic), sphere (great circle), ellipsoid
-(shortest path in a plane, OpenSim's choice of plane).
+(shortest path in a plane, OpenSim's choice of plane), torus (a cylinder tangent to it, OpenSim's choice of
+cylinder).
 
 A muscle segment from a point P to a point S that meets a convex surface is replaced by the shortest
 path P → T₁ → (geodesic on the surface) → T₂ → S, the straight parts tangent to the surface at the
@@ -56,6 +57,25 @@ points here are closed-form (the polar line of P) and the arc length is integrat
 nodes), so an ellipsoid with three equal semi-axes gives the sphere's great circle. The wrap is active when
 the straight segment cuts the ellipsoid (both intersections between P and S), as in OpenSim.
 
+Torus of tube radius r (``inner_radius``) round the circle of radius R (``outer_radius``) about z in the plane
+z = 0 (OpenSim's WrapTorus). OpenSim does not wrap on the torus itself: it places an unbounded cylinder of radius r
+tangent to the centre circle and wraps over it, on the side facing the torus's axis (a path through the hole):
+
+- the point: along the infinite line P + u (S − P)/|S − P|, OpenSim's ``findClosestPoint`` solves its residual
+  (Levenberg–Marquardt from u = 0, once from P and once from S), which is the derivative of the squared distance
+  to the circle of radius **2R** (its residual carries a factor 2 on the circle's term), so the point it finds is
+  the line's point a nearest that circle, reached downhill from each end; here the stationary points are the real
+  roots of a quartic (:func:`_line_stationary_points`) and each pass takes the first one downhill of its end;
+- of the two points, the one nearer the torus's centre circle (√((|a_xy| − R)² + a_z²)); with a ``quadrant``, only
+  a point on that side (OpenSim's DSIGN, 0 counting as positive) qualifies, and with none the path stays straight;
+- the cylinder: centred on the circle at c = R a_xy/|a_xy|, axes x from c toward the torus's axis, y = −z of the
+  torus, z = x × y (the circle's tangent), length 10000 m, quadrant +x (:func:`torus_cylinder`);
+- the path is the cylinder's (above) in that frame, with its rules for when it applies (a point inside the tube's
+  cylinder keeps the straight segment; both points outside the +x side force the wrap through the hole).
+
+So a path in a meridian plane wraps round the tube's circle exactly; elsewhere the length is that over the tangent
+cylinder, not a torus geodesic. OpenSim's residual stops at a relative tolerance of 1e-4; the roots here are exact.
+
 Derivatives. L is a minimum over the tangent points on the surface, so (envelope theorem) its gradient
 with respect to P and S is the unit vector along the straight part: ``∂L/∂P = (P − T₁)/|P − T₁|``,
 ``∂L/∂S = (S − T₂)/|S − T₂|``; for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
@@ -63,16 +83,20 @@ points are moving points held fixed in the surface's link at their current place
 surface changes L only at second order). Where the wrap is inactive the result holds the straight
 segment (``length = |S − P|``, t1 = P, t2 = S). On an ellipsoid L is a minimum only within the plane,
 which moves with P and S: the same gradient then neglects the plane's turning, an error of the order of
-1 % of the unit vector (``tests/test_wrapping.py``; 0.04 mm median in arm26's shoulder moment arms).
+1 % of the unit vector (``tests/test_wrapping.py``; 0.04 mm median in arm26's shoulder moment arms). A torus's
+cylinder turns about z with P and S (by φ, the angle of c): ``d_first`` and ``d_last`` of :func:`wrap_torus` add
+``∂L/∂φ ∂φ/∂P`` (∂φ by implicit differentiation of a's stationarity), and the paths add that part to the weights of
+the points either side (:mod:`pipeline.musculoskeletal.paths`), so its gradient is exact too.
 
-Drawing. :func:`cylinder_arc`, :func:`sphere_arc` and :func:`ellipsoid_arc` sample the part on the surface of a
-wrapped segment (the helix, the great circle, the elliptic arc in OpenSim's plane) from T₁ to T₂, for the scene
-a study writes (:mod:`pipeline.studies.scenes`); the lengths above do not use them.
+Drawing. :func:`cylinder_arc`, :func:`sphere_arc`, :func:`ellipsoid_arc` and :func:`torus_arc` sample the part on
+the surface of a wrapped segment (the helix, the great circle, the elliptic arc in OpenSim's plane, the helix on the
+torus's cylinder) from T₁ to T₂, for the scene a study writes (:mod:`pipeline.studies.scenes`); the lengths above do
+not use them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -391,6 +415,156 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
     return _segment(P, S, active, t1, t2, surface)
 
 
+TORUS_CYLINDER_LENGTH = 10000.0
+"""[m] The length of the cylinder a torus wrap is computed on (OpenSim's ``CYL_LENGTH``: in effect unbounded)."""
+
+
+def _dsign(x: np.ndarray) -> np.ndarray:
+    """+1 for x ≥ 0, −1 below (OpenSim's ``DSIGN``: 0 counts as positive)."""
+    return np.where(x >= 0.0, 1.0, -1.0)
+
+
+def _line_stationary_points(P, n, radius):
+    """(f, 4) [m]: the parameters u of the points P + u n (n unit) of each line where the squared distance to the
+    circle of ``radius`` about the z axis in the plane z = 0 is stationary (NaN for fewer than 4). With
+    b = P·n, c₃ = P_xy·n_xy, c₄ = |n_xy|², ρ(u)² = c₄u² + 2c₃u + |P_xy|², the condition
+    (u + b) ρ(u) = radius (c₄u + c₃) squared is a quartic, solved as the eigenvalues of its companion matrix;
+    its real roots are polished by Newton's method on it and those of the squaring only (u + b and c₄u + c₃ of
+    opposite signs) dropped."""
+    b = (P * n).sum(axis=1)
+    c3 = (P[:, :2] * n[:, :2]).sum(axis=1)
+    c4 = (n[:, :2] ** 2).sum(axis=1)
+    c5 = (P[:, :2] ** 2).sum(axis=1)
+    k = radius**2
+    c4s = np.where(c4 > 1e-300, c4, 1.0)
+    coefficients = np.stack([2 * c3 + 2 * b * c4, c5 + 4 * b * c3 + b * b * c4 - k * c4 * c4,
+                             2 * b * c5 + 2 * b * b * c3 - 2 * k * c3 * c4, b * b * c5 - k * c3 * c3], axis=1)
+    coefficients /= c4s[:, None]
+    companion = np.zeros((len(P), 4, 4))
+    companion[:, 0, :] = -coefficients
+    companion[:, 1, 0] = companion[:, 2, 1] = companion[:, 3, 2] = 1.0
+    roots = np.linalg.eigvals(companion)
+    scale = np.abs(roots).max(axis=1, keepdims=True) + np.sqrt(c5 + b * b)[:, None] + radius
+    u = np.where(np.abs(roots.imag) <= 1e-6 * scale, roots.real, np.nan)
+
+    def quartic(v):                                                  # its value and slope (Horner)
+        value, slope = np.ones_like(v), np.zeros_like(v)
+        for a in coefficients.T:
+            value, slope = value * v + a[:, None], slope * v + value
+        return value, slope
+
+    for _ in range(3):                              # Newton's steps, each kept only where it lowers |value|
+        value, slope = quartic(u)
+        step = u - value / np.where(slope != 0, slope, 1.0)
+        u = np.where(np.abs(quartic(step)[0]) < np.abs(value), step, u)
+    # roots of the squaring: u + b and c₄u + c₃ of opposite signs (both 0 at a double root, where they meet)
+    u = np.where((u + b[:, None]) * (c4[:, None] * u + c3[:, None]) < -1e-12 * scale**2, np.nan, u)
+    parallel = c4 <= 1e-24                                           # along z: ρ is constant, one root u = −b
+    return np.where(parallel[:, None], np.stack([-b] + [np.full_like(b, np.nan)] * 3, axis=1), u)
+
+
+def _half_slope(P, n, u, radius):
+    """(f,) half the derivative in u of the squared distance from P + u n to the circle of ``radius`` about z."""
+    x = P + u[:, None] * n
+    rho = np.sqrt(np.maximum((x[:, :2] ** 2).sum(axis=1), 1e-300))
+    return (x * n).sum(axis=1) - radius * (x[:, :2] * n[:, :2]).sum(axis=1) / rho
+
+
+def _descent_root(u: np.ndarray, start: np.ndarray, slope: np.ndarray) -> np.ndarray:
+    """(f,) the stationary point of ``u`` (f, 4) first reached from ``start`` (f,) going downhill (``slope``: the
+    sign of the derivative at ``start``), NaN if none."""
+    ahead = np.where(slope[:, None] < 0, np.where(u > start[:, None], u, np.inf),
+                     np.where(u < start[:, None], -u, np.inf))
+    first = np.min(np.where(np.isnan(ahead), np.inf, ahead), axis=1)
+    return np.where(np.isfinite(first), np.where(slope < 0, first, -first), np.nan)
+
+
+def _torus_placement(P, S, outer_radius, quadrant):
+    """OpenSim's ``findClosestPoint`` for P → S (n, 3): ``found`` (n,), the point ``a`` (n, 3) [m] of the line
+    and its parameter ``t`` (n,) along S − P (a = P + t (S − P)) that places the cylinder (module docstring)."""
+    d = S - P
+    span = np.linalg.norm(d, axis=1)
+    n = d / np.where(span > 0, span, 1.0)[:, None]
+    K = 2.0 * outer_radius
+    u = _line_stationary_points(P, n, K)
+    ends = [_descent_root(u, v, np.sign(_half_slope(P, n, v, K))) for v in (np.zeros(len(P)), span)]
+    points = [P + np.nan_to_num(e)[:, None] * n for e in ends]
+    far = [np.where(np.isnan(e), np.inf, np.hypot(np.hypot(a[:, 0], a[:, 1]) - outer_radius, a[:, 2]))
+           for e, a in zip(ends, points)]
+    if quadrant is not None:
+        axis, sign = quadrant
+        far = [np.where(_dsign(a[:, axis]) == sign, f, np.inf) for a, f in zip(points, far)]
+    second = far[1] < far[0]
+    a = np.where(second[:, None], points[1], points[0])
+    t = np.nan_to_num(np.where(second, ends[1], ends[0])) / np.where(span > 0, span, 1.0)
+    found = (span > 0) & np.isfinite(np.minimum(far[0], far[1])) & (np.hypot(a[:, 0], a[:, 1]) > 0)
+    return found, a, t
+
+
+def _cylinder_frame(a, outer_radius):
+    """The centre c (n, 3) on the torus's centre circle at the angle of ``a`` and the rotation E (n, 3, 3) of
+    :func:`torus_cylinder`."""
+    phi = np.arctan2(a[:, 1], a[:, 0])
+    cos, sin, zero = np.cos(phi), np.sin(phi), np.zeros(len(a))
+    c = outer_radius * np.stack([cos, sin, zero], axis=1)
+    E = np.stack([np.stack([-cos, -sin, zero], axis=1), np.tile([0.0, 0.0, -1.0], (len(a), 1)),
+                  np.stack([sin, -cos, zero], axis=1)], axis=1)
+    return c, E
+
+
+def torus_cylinder(P: np.ndarray, S: np.ndarray, outer_radius: float, quadrant: tuple[int, float] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where OpenSim's WrapTorus puts the cylinder it wraps on, per frame, for P → S (n, 3) [m] in the torus's
+    frame (module docstring): ``found`` (n,), the centre ``c`` (n, 3) [m] on the torus's centre circle and the
+    rotation ``E`` (n, 3, 3) whose rows are the cylinder's x (from c toward the torus's axis), y (−z of the torus)
+    and z (the circle's tangent) axes, so that a point x of the torus's frame is ``E (x − c)`` in the cylinder's."""
+    found, a, _ = _torus_placement(P, S, float(outer_radius), quadrant)
+    return (found, *_cylinder_frame(a, float(outer_radius)))
+
+
+def _placement_angle_gradient(P, S, a, t, K):
+    """∂φ/∂P and ∂φ/∂S (n, 3) [rad/m] of the angle φ = atan2(a_y, a_x) of the stationary point a = P + t (S − P)
+    of h(t) = x·d − K (x_xy·d_xy)/|x_xy| (x = P + t d, d = S − P; half the slope of the squared distance to the
+    circle of radius K): dt = −(∂h/∂P dP + ∂h/∂S dS)/h_t, and dφ = (ẑ × a)·da/|a_xy|²."""
+    d = S - P
+    xy = np.array([1.0, 1.0, 0.0])
+    rho = np.hypot(a[:, 0], a[:, 1])[:, None]
+    rho = np.where(rho > 0, rho, 1.0)                                  # a on the axis: not found, not used
+    xd = (a * d * xy).sum(axis=1, keepdims=True)
+    h_t = (d * d).sum(axis=1, keepdims=True) - K * ((d * d * xy).sum(axis=1, keepdims=True) / rho - xd**2 / rho**3)
+    grad_x = d - K * (d * xy / rho - xd * a * xy / rho**3)
+    grad_d = a - K * a * xy / rho
+    t = t[:, None]
+    w = np.stack([-a[:, 1], a[:, 0], np.zeros(len(a))], axis=1)
+    wd = (w * d).sum(axis=1, keepdims=True)
+    dP = ((1 - t) * w - wd * ((1 - t) * grad_x - grad_d) / h_t) / rho**2
+    dS = (t * w - wd * (t * grad_x + grad_d) / h_t) / rho**2
+    return dP, dS
+
+
+def wrap_torus(P: np.ndarray, S: np.ndarray, inner_radius: float, outer_radius: float,
+               quadrant: tuple[int, float] | None = None) -> WrappedSegment:
+    """The path P → S over the torus of tube radius ``inner_radius`` [m] round the circle of ``outer_radius`` [m]
+    about z in the plane z = 0, as OpenSim's WrapTorus computes it (module docstring): the shortest path over the
+    cylinder of the tube's radius tangent to the circle at :func:`torus_cylinder`'s point, on its side facing the
+    torus's axis; P, S (n, 3) [m] in the torus's frame. ``d_first``, ``d_last`` include the cylinder's turning
+    with P and S: ∂L/∂φ ∂φ/∂P with ∂L/∂φ = −(u_P·(ẑ × P) + u_S·(ẑ × S)) (L is unchanged when P, S and the
+    cylinder turn together about z), u_P, u_S the unit vectors along the straight parts."""
+    P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
+    R = float(outer_radius)
+    found, a, t = _torus_placement(P, S, R, quadrant)
+    c, E = _cylinder_frame(a, R)
+    seg = wrap_cylinder(np.einsum("fij,fj->fi", E, P - c), np.einsum("fij,fj->fi", E, S - c), inner_radius,
+                        TORUS_CYLINDER_LENGTH, (0, 1.0))
+    out = _segment(P, S, found & seg.active, c + np.einsum("fji,fj->fi", E, seg.t1),
+                   c + np.einsum("fji,fj->fi", E, seg.t2), seg.surface_length)
+    z = np.array([0.0, 0.0, 1.0])
+    turning = -((out.d_first * np.cross(z, P)).sum(axis=1) + (out.d_last * np.cross(z, S)).sum(axis=1))
+    dP, dS = _placement_angle_gradient(P, S, a, t, 2.0 * R)
+    on = out.active[:, None]
+    return replace(out, d_first=np.where(on, out.d_first + turning[:, None] * dP, out.d_first),
+                   d_last=np.where(on, out.d_last + turning[:, None] * dS, out.d_last))
+
 ARC_SAMPLES = 8
 """Points (tangent points included) a drawn arc on a surface is sampled at (:func:`cylinder_arc` …)."""
 
@@ -462,3 +636,17 @@ def ellipsoid_arc(P: np.ndarray, segment: WrappedSegment, dimensions, samples: i
         tau = tau1[:, None] + (sense * turn)[:, None] * _fractions(samples)[None]
         out[on] = np.stack([section.point(tau[:, j]) for j in range(tau.shape[1])], axis=1)
     return out
+
+
+def torus_arc(P: np.ndarray, S: np.ndarray, inner_radius: float, outer_radius: float,
+              quadrant: tuple[int, float] | None = None, samples: int = ARC_SAMPLES) -> np.ndarray:
+    """The arc T₁ → T₂ of :func:`wrap_torus` of P → S (n, 3) [m] on its cylinder (:func:`torus_cylinder`), the
+    helix of :func:`cylinder_arc` there, at ``samples`` points, tangent points included: (n, samples, 3) [m],
+    torus frame; where the wrap is inactive, the points of the straight segment P → S."""
+    P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
+    found, c, E = torus_cylinder(P, S, outer_radius, quadrant)
+    p, s = np.einsum("fij,fj->fi", E, P - c), np.einsum("fij,fj->fi", E, S - c)
+    seg = wrap_cylinder(p, s, inner_radius, TORUS_CYLINDER_LENGTH, (0, 1.0))
+    arc = c[:, None] + np.einsum("fji,fkj->fki", E, cylinder_arc(p, seg, inner_radius, samples))
+    straight = P[:, None] + (S - P)[:, None] * _fractions(samples)[None, :, None]
+    return np.where((found & seg.active)[:, None, None], arc, straight)

@@ -1,0 +1,99 @@
+"""Muscle paths over a torus on arm26 (pipeline.musculoskeletal.paths with a torus wrap): the moment arms against
+−∂L/∂θ, the power identity and continuity where the paths start touching. The torus is a test surface: its tube
+passes through the place of arm26's TRI cylinder, along the elbow's axis there, its hole on the posterior side,
+so that the triceps pass through the hole and the cylinder OpenSim places on it turns as the elbow flexes."""
+
+import numpy as np
+import pytest
+
+from pipeline.io.muscle_set_toml import muscle_set_toml
+from pipeline.multibody.natural_coordinates import load_model
+from pipeline.musculoskeletal.muscle_set import load_muscle_set
+from pipeline.musculoskeletal.paths import MusclePaths
+from tests.conftest import ROBOTS
+from tests.test_wrapped_paths import arm26_set, elbow_sweep
+
+OUTER, INNER = 0.03, 0.016
+TORUS = {"name": "TOR", "kind": "torus", "link": "r_humerus", "xyz": [0.0028 - OUTER, -0.2919, -0.0069],
+         "rotation": [-np.pi / 2, 0.0, 0.0], "inner_radius": INNER, "outer_radius": OUTER}
+"""[m, rad] The torus: its axis along the humerus's y, its tube's centre circle through TRI's centre."""
+
+WRAPPED = ("TRIlong", "TRIlat", "TRImed")
+"""The muscles that pass through the torus's hole (BRA passes in front of the elbow: OpenSim's torus would force it
+through the hole from the far side, a path no model means)."""
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_model(ROBOTS / "arm26" / "arm26.urdf")
+
+
+def test_moment_arms_equal_minus_the_length_derivative(model):
+    """r = −∂L/∂θ by central differences in the elbow angle, 0–130°, the wraps on (the triceps above ~66°) and off:
+    the cylinder's turning with the path is in the gradient."""
+    paths = MusclePaths(model, arm26_set(TORUS, WRAPPED))
+    straight = MusclePaths(model, arm26_set(TORUS, ()))
+    degrees = np.arange(0.5, 130.0, 1.0)
+    q = elbow_sweep(model, degrees)
+    touching = paths.kinematics(q).length - straight.kinematics(q).length > 1e-9
+    assert all(10 < touching[:, m].sum() < len(degrees) for m, name in enumerate(paths.names) if name in WRAPPED)
+    h = 1e-4
+    arms = paths.moment_arms(q, "r_elbow_flex")
+    plus = paths.kinematics(elbow_sweep(model, degrees + np.degrees(h))).length
+    minus = paths.kinematics(elbow_sweep(model, degrees - np.degrees(h))).length
+    assert np.max(np.abs(arms + (plus - minus) / (2 * h))) < 1e-8
+
+
+def test_power_of_the_generalised_force_is_minus_tension_times_lengthening_rate(model):
+    """P = Qᵀ q̇ with Q = −(∂L/∂q)ᵀ F equals −F dL/dt (central differences in time) along a motion of both joints."""
+    paths = MusclePaths(model, arm26_set(TORUS, WRAPPED))
+    t = np.linspace(0.0, 1.0, 201)
+    angles = {"r_shoulder_elev": 0.3 * np.sin(2 * t), "r_elbow_flex": 0.2 + 2.0 * t}
+    rates = {"r_shoulder_elev": 0.6 * np.cos(2 * t), "r_elbow_flex": 2.0 + 0 * t}
+    q = model.q_from_joint_angles(angles)
+    qd = sum(model.joint_tangent(q, j) * rates[j][:, None] for j in rates)
+    kin = paths.kinematics(q, qd)
+    F = np.linspace(10.0, 500.0, paths.n_muscles)
+    power = np.einsum("fmq,m,fq->fm", -kin.gradient, F, qd)
+    dt = 1e-6
+    later = paths.kinematics(model.q_from_joint_angles({j: a + dt * rates[j] for j, a in angles.items()})).length
+    earlier = paths.kinematics(model.q_from_joint_angles({j: a - dt * rates[j] for j, a in angles.items()})).length
+    rate_fd = (later - earlier) / (2 * dt)
+    assert np.max(np.abs(power + F * rate_fd)) < 1e-6 * F.max()
+    assert np.max(np.abs(kin.rate - rate_fd)) < 1e-8
+
+
+def test_no_jump_where_the_paths_start_touching(model):
+    """Through each elbow angle where a path starts or stops touching the torus (0.01° grid), in steps of 1e-4°
+    over ±0.5°: no length step above |r| · step, no moment-arm step above 3× the largest half a degree away."""
+    wrapped, straight = MusclePaths(model, arm26_set(TORUS, WRAPPED)), MusclePaths(model, arm26_set(TORUS, ()))
+    grid = np.arange(0.0, 130.0, 0.01)
+    q = elbow_sweep(model, grid)
+    touching = wrapped.kinematics(q).length - straight.kinematics(q).length > 1e-12
+    step, seen = np.radians(1e-4), set()
+    largest = 0.0
+    for m, name in enumerate(wrapped.names):
+        for c in np.flatnonzero(np.diff(touching[:, m].astype(int))):
+            fine = elbow_sweep(model, grid[c] + np.arange(-0.5, 0.5, 1e-4))
+            kin = wrapped.kinematics(fine)
+            arms, lengths = wrapped.moment_arms(fine, "r_elbow_flex", kin)[:, m], kin.length[:, m]
+            assert np.abs(np.diff(lengths)).max() <= np.abs(arms).max() * step * 1.001, (name, grid[c])
+            darm = np.abs(np.diff(arms))
+            assert darm.max() < 3 * max(darm[:100].max(), darm[-100:].max()), (name, grid[c])
+            largest = max(largest, np.abs(np.diff(lengths)).max())
+            seen.add(name)
+    print("torus on arm26: largest length step through contact", largest, "m")
+    assert seen == set(WRAPPED)
+
+
+def test_torus_round_trips_through_the_muscle_set_file(tmp_path):
+    muscle_set = arm26_set(TORUS, WRAPPED)
+    path = tmp_path / "muscles.toml"
+    path.write_text(muscle_set_toml(muscle_set))
+    back = load_muscle_set(path)
+    assert back.surfaces == muscle_set.surfaces
+
+
+def test_torus_surface_reads_its_radii():
+    s = arm26_set(TORUS, WRAPPED).surfaces[0]
+    assert (s.kind, s.inner_radius, s.outer_radius, s.quadrant) == ("torus", INNER, OUTER, "all")
