@@ -164,7 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="coordinates to weld (fixed joint) at their motion mean, else default value")
     p.add_argument("--drop-wrap", action="store_true",
                    help="import every path as straight segments, its wrap objects left out (wrapping off); "
-                        "without it WrapCylinder, WrapSphere and WrapEllipsoid are imported, WrapTorus refused")
+                        "without it WrapCylinder, WrapSphere, WrapEllipsoid and WrapTorus are imported, other wrap "
+                        "objects refused")
     p.add_argument("--coupled", choices=("exact", "fixed-centre"), default="exact",
                    help="joints whose translations follow their rotation (gait2392's knee): exact (default; a "
                         "URDF extension natmus reads, a fitted fixed-centre revolute for other URDF readers) "

@@ -138,9 +138,11 @@ def test_arm26_muscle_parameters_are_carried_over(arm26):
 
 def test_wrap_objects_that_cannot_be_imported_are_refused_without_drop_wrap(tmp_path):
     tree = ET.parse(ARM)
-    next(el for el in tree.getroot().iter("WrapEllipsoid") if el.get("name") == "TRIlonghh").tag = "WrapTorus"
+    next(el for el in tree.getroot().iter("WrapEllipsoid") if el.get("name") == "TRIlonghh").tag = \
+        "WrapDoubleCylinderObst"
     tree.write(tmp_path / "arm26.osim")
-    with pytest.raises(InputError, match=r"forceset/TRIlong/TRIlonghh: WrapTorus is not supported.*--drop-wrap"):
+    with pytest.raises(InputError, match=r"forceset/TRIlong/TRIlonghh: WrapDoubleCylinderObst is not supported.*"
+                                         r"--drop-wrap"):
         import_limb(read_osim(tmp_path / "arm26.osim"), ["base", "r_humerus", "r_ulna_radius_hand"], ["TRIlong"])
 
 

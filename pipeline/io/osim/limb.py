@@ -35,12 +35,14 @@ into a :class:`~pipeline.musculoskeletal.muscle_set.MuscleSet`. Conventions:
   cubic Hermite interpolation equals OpenSim's functions; a function of higher degree is sampled
   over the coordinate's range finely enough that linear interpolation stays within
   ``SAMPLE_TOLERANCE`` of it;
-- a path's ``PathWrap``s over WrapCylinder, WrapSphere and WrapEllipsoid objects become its ``wraps``, in
-  order, over ``[[surface]]`` tables of the same name, link (body), translation, rotation, radius, length
-  (an ellipsoid's dimensions) and quadrant (:mod:`pipeline.musculoskeletal.wrapping`); a PathWrap's
+- a path's ``PathWrap``s over WrapCylinder, WrapSphere, WrapEllipsoid and WrapTorus objects become its ``wraps``,
+  in order, over ``[[surface]]`` tables of the same name, link (body), translation, rotation, radius, length
+  (an ellipsoid's dimensions, a torus's inner and outer radius) and quadrant
+  (:mod:`pipeline.musculoskeletal.wrapping`); a PathWrap's
   ``range`` (1-based PathPointSet numbers, −1: the first or last point) is renumbered on the imported
-  points; an inactive wrap object (``active`` false) is left out, as OpenSim ignores it. WrapTorus is
-  refused, naming the object, unless ``drop_wrap``, which imports the straight-line path (OpenSim with
+  points; an inactive wrap object (``active`` false) is left out, as OpenSim ignores it. A torus whose radii
+  OpenSim refuses (not 0 < inner < outer) is refused, naming the object; other wrap objects (e.g.
+  WrapDoubleCylinderObst) are refused unless ``drop_wrap``, which imports the straight-line path (OpenSim with
   wrapping off) for every muscle;
 - muscles keep OpenSim's parameters (OpenSim's defaults for those the model omits): Thelen2003Muscles
   make a ``thelen2003`` muscle set, with every Thelen2003 property and the static-optimisation bounds
@@ -651,7 +653,8 @@ def import_muscle(model: OsimModel, name: str, bodies: set[str], limb_coordinate
                           MuscleSource(m.kind, tuple(labels), tuple(changes)), tuple(notes), surfaces)
 
 
-WRAP_OBJECT_KINDS = {"WrapCylinder": "cylinder", "WrapSphere": "sphere", "WrapEllipsoid": "ellipsoid"}
+WRAP_OBJECT_KINDS = {"WrapCylinder": "cylinder", "WrapSphere": "sphere", "WrapEllipsoid": "ellipsoid",
+                     "WrapTorus": "torus"}
 """The OpenSim wrap objects imported, and the muscle set's surface kind of each."""
 
 
@@ -663,12 +666,16 @@ def _wraps(model: OsimModel, m, item: str, bodies: set[str], kept: list[int], no
     for w in m.wraps:
         o = model.wrap_objects[w.wrap_object]
         if o.kind not in WRAP_OBJECT_KINDS:
-            raise _error(model, f"{item}/{w.wrap_object}", f"{o.kind} is not supported (WrapCylinder, WrapSphere "
-                         "and WrapEllipsoid are)", fix="pass --drop-wrap to import the straight-line path, as OpenSim "
-                                                       "computes it with wrapping off")
+            raise _error(model, f"{item}/{w.wrap_object}", f"{o.kind} is not supported (WrapCylinder, WrapSphere, "
+                         "WrapEllipsoid and WrapTorus are)", fix="pass --drop-wrap to import the straight-line path, "
+                                                                 "as OpenSim computes it with wrapping off")
         if o.body not in bodies:
             raise _error(model, f"{item}/{w.wrap_object}", f"wrap object is on body '{o.body}', which is not imported",
                          fix="add the body to --bodies, or pass --drop-wrap")
+        if o.kind == "WrapTorus" and not 0 < o.inner_radius < o.outer_radius:
+            raise _error(model, f"bodyset/{o.body}/{o.name}", f"inner_radius {o.inner_radius} and outer_radius "
+                         f"{o.outer_radius} are not 0 < inner < outer (OpenSim refuses them too)",
+                         fix="inner_radius is the tube's radius, outer_radius the radius of the tube's centre circle")
         if o.quadrant not in QUADRANT_SIDES:
             raise _error(model, f"bodyset/{o.body}/{o.name}", f"quadrant '{o.quadrant}' is not known",
                          fix="use one of " + ", ".join(QUADRANT_SIDES))
@@ -682,11 +689,12 @@ def _wraps(model: OsimModel, m, item: str, bodies: set[str], kept: list[int], no
             continue
         whole = inside[0] == 0 and inside[-1] == len(kept) - 1
         wraps.append(PathWrap(o.name, None if whole else (inside[0] + 1, inside[-1] + 1)))
-        ellipsoid = o.kind == "WrapEllipsoid"
+        ellipsoid, torus = o.kind == "WrapEllipsoid", o.kind == "WrapTorus"
         surfaces.append(WrapSurface(o.name, WRAP_OBJECT_KINDS[o.kind], o.body, o.translation, o.xyz_body_rotation,
-                                    math.nan if ellipsoid else o.radius,
+                                    math.nan if ellipsoid or torus else o.radius,
                                     o.length if o.kind == "WrapCylinder" else math.inf, o.quadrant,
-                                    o.dimensions if ellipsoid else None))
+                                    o.dimensions if ellipsoid else None,
+                                    o.inner_radius if torus else math.nan, o.outer_radius if torus else math.nan))
     return tuple(wraps), tuple(surfaces)
 
 

@@ -193,7 +193,8 @@ class WrapObject:
     """A wrap object (``kind``: WrapCylinder, WrapSphere, WrapEllipsoid, WrapTorus) fixed in ``body``:
     ``translation`` [m] and ``xyz_body_rotation`` [rad] in the body frame, ``active``, ``quadrant``
     (``all``, ``x``, ``-x``, …), and its shape: ``radius`` [m] (cylinder, sphere), ``length`` [m]
-    (cylinder), ``dimensions`` [m] (ellipsoid's semi-axes). Absent properties take OpenSim 4.6's defaults."""
+    (cylinder), ``dimensions`` [m] (ellipsoid's semi-axes), ``inner_radius`` and ``outer_radius`` [m] (torus's
+    tube and centre circle). Absent properties take OpenSim 4.6's defaults."""
 
     name: str
     kind: str
@@ -205,6 +206,8 @@ class WrapObject:
     radius: float = 1.0
     length: float = 1.0
     dimensions: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    inner_radius: float = 0.01
+    outer_radius: float = 0.05
 
 
 MUSCLE_DEFAULTS = {"max_isometric_force": 1000.0, "optimal_fiber_length": 0.1, "tendon_slack_length": 0.2,

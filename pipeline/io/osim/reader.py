@@ -190,7 +190,8 @@ def read_wrap_object(props: Properties, el: ET.Element, body: str) -> WrapObject
     return WrapObject(el.get("name"), el.tag, body, props.numbers(el, "translation", item, 3, (0.0, 0.0, 0.0)),
                       props.numbers(el, "xyz_body_rotation", item, 3, (0.0, 0.0, 0.0)), props.flag(el, "active", True),
                       quadrant, props.number(el, "radius", item, 1.0), props.number(el, "length", item, 1.0),
-                      props.numbers(el, "dimensions", item, 3, (1.0, 1.0, 1.0)))
+                      props.numbers(el, "dimensions", item, 3, (1.0, 1.0, 1.0)),
+                      props.number(el, "inner_radius", item, 0.01), props.number(el, "outer_radius", item, 0.05))
 
 
 class Frames:
