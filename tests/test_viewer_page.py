@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.io.scene import BodyTrack, Ellipsoid, read_scene, write_scene
+from pipeline.io.scene import BodyTrack, Ellipsoid, Torus, read_scene, write_scene
 from pipeline.io.tables import read_table
 from pipeline.viewer.meshcat_live import value_color
 from pipeline.viewer.page import export_html
@@ -220,6 +220,32 @@ def test_translucent_ellipsoid_is_drawn_with_its_semi_axes_and_pose(driver, tmp_
         "return {scale: m.scale.toArray(), position: m.position.toArray(), quaternion: m.quaternion.toArray(),"
         "        opacity: m.material.opacity, transparent: m.material.transparent};")
     np.testing.assert_allclose(mesh["scale"], [0.05, 0.02, 0.03], atol=1e-12)
+    np.testing.assert_allclose(mesh["position"], [0.0, 0.0, -0.1], atol=1e-12)
+    np.testing.assert_allclose(mesh["quaternion"], [0.0, 0.0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-6)
+    assert mesh["opacity"] == 0.35 and mesh["transparent"]
+
+
+def test_translucent_torus_is_drawn_with_its_radii_and_pose(driver, tmp_path):
+    """A wrapping surface's torus on the forearm: three.js's TorusGeometry of its outer (centre circle) and inner
+    (tube) radius about its own z, turned by the shape's quaternion, translucent."""
+    folder = synthetic_results(tmp_path / "elbow", n=11)
+    t, bodies, muscles, arrows = synthetic_scene(11)
+    origin = np.eye(4)
+    origin[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]       # 90° about z
+    origin[:3, 3] = (0.0, 0.0, -0.1)
+    forearm = bodies[1]
+    bodies[1] = BodyTrack(forearm.name, forearm.shapes + [Torus(0.012, 0.04, origin, opacity=0.35)],
+                          forearm.transforms)
+    write_scene(folder, t, bodies, muscles, arrows, title="synthetic elbow")
+    _open(driver, export_html(folder))
+    assert _errors(driver) == []
+    mesh = driver.execute_script(
+        "const group = natmus.view.viewer.scene_tree.find(['natmus', 'bodies', 'forearm', '2']).object;"
+        "const m = group.children[0].children[0];"
+        "return {type: m.geometry.type, radius: m.geometry.parameters.radius, tube: m.geometry.parameters.tube,"
+        "        position: m.position.toArray(), quaternion: m.quaternion.toArray(),"
+        "        opacity: m.material.opacity, transparent: m.material.transparent};")
+    assert (mesh["type"], mesh["radius"], mesh["tube"]) == ("TorusGeometry", 0.04, 0.012)
     np.testing.assert_allclose(mesh["position"], [0.0, 0.0, -0.1], atol=1e-12)
     np.testing.assert_allclose(mesh["quaternion"], [0.0, 0.0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-6)
     assert mesh["opacity"] == 0.35 and mesh["transparent"]

@@ -14,7 +14,8 @@ shapes are given in body-local coordinates:
 :class:`Capsule` / :class:`Cylinder` between two local points ``a``, ``b``
 with a ``radius``; :class:`Box` (``size``, centred at ``center``);
 :class:`Sphere`; :class:`Ellipsoid` (``semi_axes`` along its own x, y, z, placed by a
-local ``origin`` 4x4); :class:`Mesh` (a file path, absolute or relative to the
+local ``origin`` 4x4); :class:`Torus` (its tube's ``inner_radius`` round the circle of ``outer_radius`` about
+its own z in its plane z = 0, placed by ``origin``); :class:`Mesh` (a file path, absolute or relative to the
 results folder, any format trimesh reads; ``scale``, local ``origin`` 4x4).
 :func:`write_scene` copies each mesh file given by an absolute path into the
 folder's ``meshes/`` and stores the relative path: a results folder holds
@@ -42,7 +43,8 @@ lengths rounded to 1e-5 m, a pose as position + unit quaternion
 with the other shapes ``{"type": "cylinder", "a", "b", "radius"}``, ``{"type": "box",
 "size": [3], "center": [3]}``, ``{"type": "sphere", "radius", "center": [3]}`` and
 ``{"type": "ellipsoid", "semi_axes": [3], "position": [3], "quaternion": [4]}`` (its centre and
-axes in the body frame) and ``{"type": "mesh", "path", "scale": [3], "position": [3], "quaternion": [4]}``
+axes in the body frame), ``{"type": "torus", "inner_radius", "outer_radius", "position": [3], "quaternion": [4]}``
+and ``{"type": "mesh", "path", "scale": [3], "position": [3], "quaternion": [4]}``
 (each with ``color`` and ``opacity``).
 
 Muscle names match the ``<muscle>`` prefixes of the folder's ``muscles.csv``
@@ -144,8 +146,18 @@ class Mesh(_Shape):
     kind = "mesh"
 
 
-Shape = Capsule | Cylinder | Box | Sphere | Ellipsoid | Mesh
-_SHAPES = {cls.kind: cls for cls in (Capsule, Cylinder, Box, Sphere, Ellipsoid, Mesh)}
+@dataclass(frozen=True)
+class Torus(_Shape):
+    """A torus: a tube of ``inner_radius`` [m] round the circle of ``outer_radius`` [m] about its own z axis in its
+    plane z = 0, its centre and axes placed by ``origin`` (4x4 body-local pose; None: identity)."""
+    inner_radius: float
+    outer_radius: float
+    origin: np.ndarray | None = None
+    kind = "torus"
+
+
+Shape = Capsule | Cylinder | Box | Sphere | Ellipsoid | Torus | Mesh
+_SHAPES = {cls.kind: cls for cls in (Capsule, Cylinder, Box, Sphere, Ellipsoid, Torus, Mesh)}
 
 
 def _vec3(x, what: str) -> tuple[float, float, float]:
@@ -186,7 +198,7 @@ def _transforms(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
     return T
 
 
-def _origin(shape: Ellipsoid | Mesh, item: str) -> np.ndarray:
+def _origin(shape: Ellipsoid | Torus | Mesh, item: str) -> np.ndarray:
     """The 4x4 body-local pose of a shape placed by ``origin`` (identity for None), checked."""
     origin = np.eye(4) if shape.origin is None else np.asarray(shape.origin, float)
     if origin.shape != (4, 4) or not np.all(np.isfinite(origin)):
@@ -220,6 +232,15 @@ def _shape_json(shape: Shape, name: str) -> dict:
         origin = _origin(shape, item)
         d.update(semi_axes=_rounded(semi_axes, LENGTH_DECIMALS), position=_rounded(origin[:3, 3], LENGTH_DECIMALS),
                  quaternion=_rounded(quaternions_from_matrices(origin[:3, :3])[0], _QUAT_DECIMALS))
+    elif shape.kind == "torus":
+        if not 0 < shape.inner_radius < shape.outer_radius:
+            raise InputError("needs 0 < inner_radius < outer_radius", item=item,
+                             fix="give the tube's radius and the larger radius of its centre circle [m]")
+        origin = _origin(shape, item)
+        d.update(inner_radius=round(float(shape.inner_radius), LENGTH_DECIMALS),
+                 outer_radius=round(float(shape.outer_radius), LENGTH_DECIMALS),
+                 position=_rounded(origin[:3, 3], LENGTH_DECIMALS),
+                 quaternion=_rounded(quaternions_from_matrices(origin[:3, :3])[0], _QUAT_DECIMALS))
     else:
         origin = _origin(shape, item)
         d.update(path=str(shape.path), scale=list(_vec3(shape.scale, item + ".scale")),
@@ -238,11 +259,13 @@ def shape_from_json(d: dict) -> Shape:
         return Box(tuple(d["size"]), tuple(d.get("center", (0, 0, 0))), **common)
     if kind == "sphere":
         return Sphere(d["radius"], tuple(d.get("center", (0, 0, 0))), **common)
-    if kind in ("ellipsoid", "mesh"):
+    if kind in ("ellipsoid", "torus", "mesh"):
         origin = _transforms(np.asarray(d.get("position", [0, 0, 0]), float),
                              np.asarray(d.get("quaternion", [0, 0, 0, 1]), float))[0]
         if kind == "ellipsoid":
             return Ellipsoid(tuple(d["semi_axes"]), origin, **common)
+        if kind == "torus":
+            return Torus(d["inner_radius"], d["outer_radius"], origin, **common)
         return Mesh(d["path"], tuple(d.get("scale", (1, 1, 1))), origin, **common)
     raise InputError(f"unknown shape type {kind!r}", item="shape",
                      fix=f"use one of {sorted(_SHAPES)}")

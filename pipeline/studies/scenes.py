@@ -23,6 +23,7 @@ from pipeline.io.scene import (
     Mesh,
     MuscleTrack,
     Sphere,
+    Torus,
     read_mesh_file,
     write_scene,
 )
@@ -36,6 +37,7 @@ from pipeline.musculoskeletal.wrapping import (
     cylinder_arc,
     ellipsoid_arc,
     sphere_arc,
+    torus_arc,
     wrap_cylinder,
     wrap_ellipsoid,
     wrap_sphere,
@@ -146,7 +148,8 @@ def capsule_shapes(capsules) -> dict[str, list[Capsule]]:
 def surface_shapes(muscle_set: MuscleSet | None) -> dict[str, list]:
     """The muscle set's wrapping surfaces as translucent shapes in their links (:data:`SURFACE_COLOR`,
     :data:`SURFACE_OPACITY`): a cylinder of its ``length`` along its own z axis about its centre, a sphere,
-    an ellipsoid of its ``dimensions`` along its own axes (the surface's ``rotation``, body-fixed X-Y-Z)."""
+    an ellipsoid of its ``dimensions`` along its own axes (the surface's ``rotation``, body-fixed X-Y-Z), a torus of
+    its radii about its own z."""
     shapes: dict[str, list] = {}
     look = dict(color=SURFACE_COLOR, opacity=SURFACE_OPACITY)
     for s in muscle_set.surfaces if muscle_set else ():
@@ -157,6 +160,8 @@ def surface_shapes(muscle_set: MuscleSet | None) -> dict[str, list]:
             shape = Cylinder(tuple(pose[:3, 3] - half), tuple(pose[:3, 3] + half), s.radius, **look)
         elif s.kind == "sphere":
             shape = Sphere(s.radius, tuple(s.xyz), **look)
+        elif s.kind == "torus":
+            shape = Torus(s.inner_radius, s.outer_radius, pose, **look)
         else:
             shape = Ellipsoid(tuple(s.dimensions), pose, **look)
         shapes.setdefault(s.link, []).append(shape)
@@ -174,8 +179,11 @@ def _surface_frame(model: Model, q: np.ndarray, s: WrapSurface) -> tuple[np.ndar
 
 def _arc(s: WrapSurface, P: np.ndarray, S: np.ndarray, samples: int) -> np.ndarray:
     """The arc (f, samples, 3) of the wrap of P → S (f, 3) over ``s``, in its frame, from one tangent point to
-    the other (:func:`~pipeline.musculoskeletal.wrapping.cylinder_arc`, ``sphere_arc``, ``ellipsoid_arc``)."""
+    the other (:func:`~pipeline.musculoskeletal.wrapping.cylinder_arc`, ``sphere_arc``, ``ellipsoid_arc``,
+    ``torus_arc``)."""
     quadrant = QUADRANT_SIDES[s.quadrant]
+    if s.kind == "torus":
+        return torus_arc(P, S, s.inner_radius, s.outer_radius, quadrant, samples)
     if s.kind == "cylinder":
         seg = wrap_cylinder(P, S, s.radius, s.length, quadrant)
         arc = cylinder_arc(P, seg, s.radius, samples)

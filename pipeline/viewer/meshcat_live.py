@@ -121,6 +121,9 @@ def setup_commands(scene: Scene, folder: str | Path | None = None) -> list:
                 parts.append(("sphere", g.Sphere(s.radius), _translation(s.center)))
             elif s.kind == "ellipsoid":
                 parts.append(("ellipsoid", g.Ellipsoid(list(s.semi_axes)), np.asarray(s.origin, float)))
+            elif s.kind == "torus":
+                parts.append(("torus", g.TriangularMeshGeometry(*torus_mesh(s.inner_radius, s.outer_radius)),
+                              np.asarray(s.origin, float)))
             else:
                 v, f = read_mesh(s, folder)
                 parts.append(("mesh", g.TriangularMeshGeometry(v, f), np.eye(4)))
@@ -136,6 +139,27 @@ def setup_commands(scene: Scene, folder: str | Path | None = None) -> list:
                  SetObject(g.Cylinder(1.0, radiusTop=0.0, radiusBottom=1.0), material(a.color),
                            _node("arrows", a.name, "head"))]
     return cmds
+
+
+TORUS_SEGMENTS = (32, 16)
+"""The segments of a drawn torus round its centre circle and round its tube (three.js's TorusGeometry on the page
+draws it with the same)."""
+
+
+def torus_mesh(inner_radius: float, outer_radius: float, segments: tuple[int, int] = TORUS_SEGMENTS):
+    """The vertices (n, 3) [m] and triangles (m, 3) of the torus of tube radius ``inner_radius`` round the circle of
+    ``outer_radius`` about z in the plane z = 0, from its parametric surface ((R + r cos v) cos u, (R + r cos v)
+    sin u, r sin v) at ``segments`` (round the circle, round the tube) steps (meshcat has no torus shape)."""
+    n_u, n_v = segments
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u, endpoint=False), np.linspace(0, 2 * np.pi, n_v, endpoint=False),
+                       indexing="ij")
+    ring = outer_radius + inner_radius * np.cos(v)
+    vertices = np.stack([ring * np.cos(u), ring * np.sin(u), inner_radius * np.sin(v)], axis=-1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(n_u), np.arange(n_v), indexing="ij")
+    a, b = i * n_v + j, ((i + 1) % n_u) * n_v + j
+    c, d = ((i + 1) % n_u) * n_v + (j + 1) % n_v, i * n_v + (j + 1) % n_v
+    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    return vertices, faces
 
 
 def arrow_matrices(origin: np.ndarray, vector: np.ndarray, scale: float, radius: float):
@@ -168,6 +192,8 @@ def scene_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
                 local, pad = [s.center], s.radius
             elif s.kind == "ellipsoid":
                 local, pad = [np.asarray(s.origin)[:3, 3]], max(s.semi_axes)
+            elif s.kind == "torus":
+                local, pad = [np.asarray(s.origin)[:3, 3]], s.outer_radius + s.inner_radius
             else:
                 local, pad = [np.zeros(3) if s.origin is None else np.asarray(s.origin)[:3, 3]], 0.0
             for c in np.asarray(local, float):

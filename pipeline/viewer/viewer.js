@@ -116,6 +116,11 @@
         } else if (s.type === "sphere") {
           const ball = new THREE.Mesh(unitSphere, mat);
           ball.position.copy(v3(s.center)); ball.scale.setScalar(s.radius); group.add(ball);
+        } else if (s.type === "torus") {
+          const ring = new THREE.Mesh(new THREE.TorusGeometry(s.outer_radius, s.inner_radius, 16, 32), mat);
+          ring.position.copy(v3(s.position));
+          ring.quaternion.set(s.quaternion[0], s.quaternion[1], s.quaternion[2], s.quaternion[3]);
+          group.add(ring);
         } else if (s.type === "ellipsoid") {
           const ball = new THREE.Mesh(unitSphere, mat);
           ball.position.copy(v3(s.position));
@@ -178,6 +183,7 @@
         else if (s.size) { keys.push([s.center, 0.5 * Math.hypot(...s.size)]); }
         else if (s.center) { keys.push([s.center, s.radius]); }
         else if (s.semi_axes) { keys.push([s.position, Math.max(...s.semi_axes)]); }
+        else if (s.outer_radius) { keys.push([s.position, s.outer_radius + s.inner_radius]); }
         else if (DATA.meshes[b.name + "/" + k]) {
           const v = DATA.meshes[b.name + "/" + k].vertices;
           const mlo = [Infinity, Infinity, Infinity], mhi = [-Infinity, -Infinity, -Infinity];
