@@ -200,19 +200,23 @@ def test_timeseries_only_page_plots_without_3d(driver, tmp_path):
           "viewer_timeseries.png")
 
 
-def test_translucent_ellipsoid_is_drawn_with_its_semi_axes_and_pose(driver, tmp_path):
-    """A wrapping surface's ellipsoid on the forearm: the unit sphere scaled by the semi-axes, turned by the
-    shape's quaternion, translucent."""
+def _open_with_forearm_shape(driver, tmp_path, shape):
+    """The page of a synthetic elbow whose forearm also holds ``shape(origin)``, origin 90° about z at z = −0.1 m."""
     folder = synthetic_results(tmp_path / "elbow", n=11)
     t, bodies, muscles, arrows = synthetic_scene(11)
     origin = np.eye(4)
     origin[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]       # 90° about z
     origin[:3, 3] = (0.0, 0.0, -0.1)
     forearm = bodies[1]
-    bodies[1] = BodyTrack(forearm.name, forearm.shapes + [Ellipsoid((0.05, 0.02, 0.03), origin, opacity=0.35)],
-                          forearm.transforms)
+    bodies[1] = BodyTrack(forearm.name, forearm.shapes + [shape(origin)], forearm.transforms)
     write_scene(folder, t, bodies, muscles, arrows, title="synthetic elbow")
     _open(driver, export_html(folder))
+
+
+def test_translucent_ellipsoid_is_drawn_with_its_semi_axes_and_pose(driver, tmp_path):
+    """A wrapping surface's ellipsoid on the forearm: the unit sphere scaled by the semi-axes, turned by the
+    shape's quaternion, translucent."""
+    _open_with_forearm_shape(driver, tmp_path, lambda origin: Ellipsoid((0.05, 0.02, 0.03), origin, opacity=0.35))
     assert _errors(driver) == []
     mesh = driver.execute_script(                          # meshcat's node holds the shape's group
         "const group = natmus.view.viewer.scene_tree.find(['natmus', 'bodies', 'forearm', '2']).object;"
@@ -228,16 +232,7 @@ def test_translucent_ellipsoid_is_drawn_with_its_semi_axes_and_pose(driver, tmp_
 def test_translucent_torus_is_drawn_with_its_radii_and_pose(driver, tmp_path):
     """A wrapping surface's torus on the forearm: three.js's TorusGeometry of its outer (centre circle) and inner
     (tube) radius about its own z, turned by the shape's quaternion, translucent."""
-    folder = synthetic_results(tmp_path / "elbow", n=11)
-    t, bodies, muscles, arrows = synthetic_scene(11)
-    origin = np.eye(4)
-    origin[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]       # 90° about z
-    origin[:3, 3] = (0.0, 0.0, -0.1)
-    forearm = bodies[1]
-    bodies[1] = BodyTrack(forearm.name, forearm.shapes + [Torus(0.012, 0.04, origin, opacity=0.35)],
-                          forearm.transforms)
-    write_scene(folder, t, bodies, muscles, arrows, title="synthetic elbow")
-    _open(driver, export_html(folder))
+    _open_with_forearm_shape(driver, tmp_path, lambda origin: Torus(0.012, 0.04, origin, opacity=0.35))
     assert _errors(driver) == []
     mesh = driver.execute_script(
         "const group = natmus.view.viewer.scene_tree.find(['natmus', 'bodies', 'forearm', '2']).object;"

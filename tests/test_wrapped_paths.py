@@ -59,7 +59,12 @@ def test_moment_arms_equal_minus_the_length_derivative(model, surface):
 def test_power_of_the_generalised_force_is_minus_tension_times_lengthening_rate(model):
     """P = Qᵀ q̇ with Q = −(∂L/∂q)ᵀ F equals −F dL/dt, dL/dt by central differences in time along a motion
     of both joints (the tangent points moving on the cylinder)."""
-    paths = MusclePaths(model, arm26_set(TRI))
+    assert_power_identity(model, MusclePaths(model, arm26_set(TRI)))
+
+
+def assert_power_identity(model, paths):
+    """P = Qᵀ q̇ = −F dL/dt to 1e-6 F_max, and the paths' rate = dL/dt to 1e-8 m/s (central differences in time),
+    along a motion of both of arm26's joints."""
     t = np.linspace(0.0, 1.0, 201)
     angles = {"r_shoulder_elev": 0.3 * np.sin(2 * t), "r_elbow_flex": 0.2 + 2.0 * t}
     rates = {"r_shoulder_elev": 0.6 * np.cos(2 * t), "r_elbow_flex": 2.0 + 0 * t}

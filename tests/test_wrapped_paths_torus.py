@@ -11,7 +11,7 @@ from pipeline.multibody.natural_coordinates import load_model
 from pipeline.musculoskeletal.muscle_set import load_muscle_set
 from pipeline.musculoskeletal.paths import MusclePaths
 from tests.conftest import ROBOTS
-from tests.test_wrapped_paths import arm26_set, elbow_sweep
+from tests.test_wrapped_paths import arm26_set, assert_power_identity, elbow_sweep
 
 OUTER, INNER = 0.03, 0.016
 TORUS = {"name": "TOR", "kind": "torus", "link": "r_humerus", "xyz": [0.0028 - OUTER, -0.2919, -0.0069],
@@ -45,22 +45,9 @@ def test_moment_arms_equal_minus_the_length_derivative(model):
 
 
 def test_power_of_the_generalised_force_is_minus_tension_times_lengthening_rate(model):
-    """P = Qᵀ q̇ with Q = −(∂L/∂q)ᵀ F equals −F dL/dt (central differences in time) along a motion of both joints."""
-    paths = MusclePaths(model, arm26_set(TORUS, WRAPPED))
-    t = np.linspace(0.0, 1.0, 201)
-    angles = {"r_shoulder_elev": 0.3 * np.sin(2 * t), "r_elbow_flex": 0.2 + 2.0 * t}
-    rates = {"r_shoulder_elev": 0.6 * np.cos(2 * t), "r_elbow_flex": 2.0 + 0 * t}
-    q = model.q_from_joint_angles(angles)
-    qd = sum(model.joint_tangent(q, j) * rates[j][:, None] for j in rates)
-    kin = paths.kinematics(q, qd)
-    F = np.linspace(10.0, 500.0, paths.n_muscles)
-    power = np.einsum("fmq,m,fq->fm", -kin.gradient, F, qd)
-    dt = 1e-6
-    later = paths.kinematics(model.q_from_joint_angles({j: a + dt * rates[j] for j, a in angles.items()})).length
-    earlier = paths.kinematics(model.q_from_joint_angles({j: a - dt * rates[j] for j, a in angles.items()})).length
-    rate_fd = (later - earlier) / (2 * dt)
-    assert np.max(np.abs(power + F * rate_fd)) < 1e-6 * F.max()
-    assert np.max(np.abs(kin.rate - rate_fd)) < 1e-8
+    """P = Qᵀ q̇ with Q = −(∂L/∂q)ᵀ F equals −F dL/dt (central differences in time) along a motion of both joints,
+    the shoulder turning the humerus and the torus with it."""
+    assert_power_identity(model, MusclePaths(model, arm26_set(TORUS, WRAPPED)))
 
 
 def test_no_jump_where_the_paths_start_touching(model):
