@@ -3,12 +3,14 @@
 passes through the place of arm26's TRI cylinder, along the elbow's axis there, its hole on the posterior side,
 so that the triceps pass through the hole and the cylinder OpenSim places on it turns as the elbow flexes."""
 
+import tomllib
+
 import numpy as np
 import pytest
 
 from pipeline.io.muscle_set_toml import muscle_set_toml
 from pipeline.multibody.natural_coordinates import load_model
-from pipeline.musculoskeletal.muscle_set import load_muscle_set
+from pipeline.musculoskeletal.muscle_set import load_muscle_set, muscle_set_from_dict
 from pipeline.musculoskeletal.paths import MusclePaths
 from tests.conftest import ROBOTS
 from tests.test_wrapped_paths import arm26_set, assert_power_identity, elbow_sweep
@@ -84,3 +86,27 @@ def test_torus_round_trips_through_the_muscle_set_file(tmp_path):
 def test_torus_surface_reads_its_radii():
     s = arm26_set(TORUS, WRAPPED).surfaces[0]
     assert (s.kind, s.inner_radius, s.outer_radius, s.quadrant) == ("torus", INNER, OUTER, "all")
+
+
+def test_moment_arms_with_the_torus_settled_beside_a_cylinder(model):
+    """TRIlong over the torus and arm26's TRIlongglen cylinder (the two wraps settled together), shoulder 0–150°
+    and elbow 0–130° in 5° steps: both moment arms equal −∂L/∂θ by central differences, where both wraps are in
+    use (273 of the 837 poses) and elsewhere."""
+    wrapped = tomllib.loads((ROBOTS / "arm26" / "muscles_wrapped.toml").read_text())
+    data = tomllib.loads((ROBOTS / "arm26" / "muscles.toml").read_text())
+    data["surface"] = [TORUS, next(s for s in wrapped["surface"] if s["name"] == "TRIlongglen")]
+    data["muscle"] = [m | {"wraps": [{"surface": "TOR"}, {"surface": "TRIlongglen"}]} for m in data["muscle"]
+                      if m["name"] == "TRIlong"]
+    paths = MusclePaths(model, muscle_set_from_dict(data, "torus_and_cylinder.toml"))
+    grid = np.radians([(s, e) for s in range(0, 151, 5) for e in range(0, 131, 5)])
+
+    def at(angles):
+        return model.q_from_joint_angles({"r_shoulder_elev": angles[:, 0], "r_elbow_flex": angles[:, 1]})
+
+    kin = paths.kinematics(at(grid))
+    assert sum(len(a) == 2 for a in kin.arcs[0]) > 200
+    h = 1e-6
+    for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
+        step = h * np.eye(2)[k]
+        derivative = (paths.kinematics(at(grid + step)).length - paths.kinematics(at(grid - step)).length) / (2 * h)
+        assert np.max(np.abs(paths.moment_arms(at(grid), joint, kin) + derivative)) < 1e-8, joint

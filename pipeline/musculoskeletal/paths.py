@@ -40,7 +40,7 @@ evaluated one by one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.sparse as sp
@@ -51,7 +51,14 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.natural_coordinates import GROUND_BODY, Model
 from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint, WrapSurface
-from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES, wrap_cylinder, wrap_ellipsoid, wrap_sphere, wrap_torus
+from pipeline.musculoskeletal.wrapping import (
+    QUADRANT_SIDES,
+    WrappedSegment,
+    wrap_cylinder,
+    wrap_ellipsoid,
+    wrap_sphere,
+    wrap_torus,
+)
 
 
 @dataclass(frozen=True)
@@ -180,17 +187,22 @@ def _neighbour(nodes: list, i: int, step: int) -> np.ndarray:
     return position
 
 
-def _add_surface_turning(nodes: list, bound, centre, axes, n1) -> None:
+def _add_surface_turning(nodes: list, bound, centre, axes, n1, settled: bool) -> None:
     """A torus wrap's length also changes with the turning of OpenSim's cylinder with the path's points either
     side of it (:func:`~pipeline.musculoskeletal.wrapping.wrap_torus`: its ``d_first``, ``d_last`` hold it): the
     part of ∂L/∂P, ∂L/∂S beyond the unit vectors along the straight parts is added to those points' weights, and
     taken from the surface's link at the same places (the turning follows P and S relative to the surface), at the
-    frames where the wrap is in use."""
+    frames where the wrap is in use. The wrap computed when ``n1`` was made is used again unless the path's wraps
+    were ``settled`` together (then it is recomputed from the points either side as they now are)."""
     i = nodes.index(n1)
     before, after = _neighbour_index(nodes, i, -1), _neighbour_index(nodes, i + 1, +1)
     local_P, local_S = (np.einsum("fij,fi->fj", axes, _neighbour(nodes, i + (step > 0), step) - centre)
                         for step in (-1, +1))
-    seg = bound.wrap(local_P, local_S)
+    if settled:
+        seg = bound.wrap(local_P, local_S)
+    else:
+        made, rows = n1.wrapped
+        seg = WrappedSegment(*(getattr(made, f.name)[rows] for f in fields(WrappedSegment)))
     on = (n1.use & seg.active)[:, None]
     for index, d, end, point in ((before, seg.d_first, seg.t1, local_P), (after, seg.d_last, seg.t2, local_S)):
         extra = np.where(on, np.einsum("fij,fj->fi", axes, d - (point - end) / np.linalg.norm(
@@ -215,6 +227,7 @@ class _Node:
         self.surface_after = None
         self.weight = None
         self.link_weights = []                  # (weight (f, 3), place (f, 3) in the surface's frame) on its link
+        self.wrapped = None                     # a first tangent point: (the wrap's WrappedSegment, its rows)
         _Node.created += 1
         self.order = _Node.created
 
@@ -489,6 +502,7 @@ class MusclePaths:
                                            fallback.position), surface=bound, local=t[rows], use=use[c],
                                   fallback=fallback) for t in (seg.t1, seg.t2)]
                     ends[0].surface_after = np.where(use[c], seg.surface_length[rows], 0.0)
+                    ends[0].wrapped = (seg, rows)
                     nodes[i + 1:i + 1] = ends
                     pairs.append((bound, centre, axes, *ends))
             if len(pairs) > 1:
@@ -505,7 +519,7 @@ class MusclePaths:
                 n.weight = weights[:, k]
             for bound, centre, axes, n1, _ in pairs:
                 if bound.surface.kind == "torus":
-                    _add_surface_turning(nodes, bound, centre, axes, n1)
+                    _add_surface_turning(nodes, bound, centre, axes, n1, settled=len(pairs) > 1)
             for n in sorted((n for n in nodes if n.fallback is not None), key=lambda n: -n.order):
                 n.fallback.weight = n.fallback.weight + np.where(n.use[:, None], 0.0, n.weight)
                 n.weight = np.where(n.use[:, None], n.weight, 0.0)
