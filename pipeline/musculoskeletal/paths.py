@@ -165,26 +165,30 @@ SETTLE_PASSES = 30
 """The most passes over the wraps of one path (:meth:`MusclePaths._settle`)."""
 
 
-def _neighbour_index(nodes: list, i: int, step: int) -> np.ndarray:
-    """(f,) per frame, the index of the nearest node beyond ``nodes[i]`` in direction ``step`` (±1) that the path
-    passes through at that frame (a tangent point of a wrap unused there stands on another node: it is
-    skipped). The path's first and last nodes are points of it, used at every frame."""
-    index = np.full(len(nodes[i].position), -1)
-    k = i
-    while (index < 0).any():
-        k += step
-        here = np.ones(len(index), dtype=bool) if nodes[k].use is None else nodes[k].use
-        index[here & (index < 0)] = k
-    return index
-
-
 def _neighbour(nodes: list, i: int, step: int) -> np.ndarray:
-    """(f, 3) [m] per frame, the position of the node :func:`_neighbour_index` names."""
-    index = _neighbour_index(nodes, i, step)
+    """(f, 3) [m] per frame, the position of the nearest node beyond ``nodes[i]`` in direction ``step`` (±1)
+    that the path passes through at that frame (a tangent point of a wrap unused there stands on another
+    node: it is skipped). The path's first and last nodes are points of it, used at every frame."""
     position = np.empty_like(nodes[i].position)
-    for k in np.unique(index):
-        position[index == k] = nodes[k].position[index == k]
+    found = np.zeros(len(position), dtype=bool)
+    k = i
+    while not found.all():
+        k += step
+        here = np.ones_like(found) if nodes[k].use is None else nodes[k].use
+        take = here & ~found
+        position[take] = nodes[k].position[take]
+        found |= here
     return position
+
+
+def _neighbour_index(nodes: list, i: int, step: int) -> np.ndarray:
+    """(f,) the index of the node whose position :func:`_neighbour` gives at each frame."""
+    index = np.full(len(nodes[i].position), -1)
+    for k in range(i + step, len(nodes) if step > 0 else -1, step):
+        if (index >= 0).all():
+            break
+        index[(np.ones(len(index), bool) if nodes[k].use is None else nodes[k].use) & (index < 0)] = k
+    return index
 
 
 def _add_surface_turning(nodes: list, bound, centre, axes, n1, settled: bool) -> None:
