@@ -52,9 +52,9 @@ its component of largest magnitude μ = |d_k|, c₁ is
 and with a quadrant, c₁'s coordinate on that axis changes sign when it lies on the other side (OpenSim
 also moves it part-way back toward the plane of symmetry, "fan weight"; not done here). Unlike OpenSim,
 which finds the tangent points iteratively and sums a polyline of 1 mm pieces over the arc, the tangent
-points here are closed-form (the polar line of P) and the arc length is integrated (Gauss–Legendre, 64
-nodes), so an ellipsoid with three equal semi-axes gives the sphere's great circle. The wrap is active when
-the straight segment cuts the ellipsoid (both intersections between P and S), as in OpenSim.
+points here are closed-form (the polar line of P) and the arc length is an incomplete elliptic integral of
+the second kind (exact), so an ellipsoid with three equal semi-axes gives the sphere's great circle. The wrap
+is active when the straight segment cuts the ellipsoid (both intersections between P and S), as in OpenSim.
 
 Derivatives. L is a minimum over the tangent points on the surface, so (envelope theorem) its gradient
 with respect to P and S is the unit vector along the straight part: ``∂L/∂P = (P − T₁)/|P − T₁|``,
@@ -75,6 +75,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import ellipeinc
 
 QUADRANT_SIDES = {"all": None, "x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0),
              "-z": (2, -1.0)}
@@ -225,8 +226,11 @@ FAN_BLEND = (0.7073, 0.9)
 AXIS_PLANE_FADE = 0.3
 """The share of the chord at either end over which the axis-plane c₁ fades into the fan (OpenSim's)."""
 
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
-_FAN_NODES = 0.5 * (1 + np.polynomial.legendre.leggauss(FAN_NODES)[0])
+ROUNDING = 4 * np.finfo(float).eps
+"""A Newton step of :func:`nearest_on_ellipsoid` this small relative to t is rounding: the root is found."""
+
+_FAN_NODES, _FAN_WEIGHTS = np.polynomial.legendre.leggauss(FAN_NODES)
+_FAN_NODES = 0.5 * (1 + _FAN_NODES)
 
 
 def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -234,9 +238,10 @@ def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
 
     x_i = a_i² u_i/(t + a_i²) with t the root of F(t) = Σ a_i² u_i²/(t + a_i²)² = 1 in (−min a_i², ∞), where
     F decreases: Newton's method on F^(−1/2) = 1 (nearly linear near the pole, where F is not) from
-    t₀ = −a_min² + a_min |u_min| (left of the root), each point until its step is below 1e-15 of a_min²,
-    kept within the interval. A point inside on the plane u_min = 0 with no root there (t = −a_min²) has
-    two nearest points, x_min = ±a_min √(1 − Σ_{j≠min} (x_j/a_j)²): the + one is returned."""
+    t₀ = −a_min² + a_min |u_min| (left of the root), each point until its step is below 1e-15 of a_min² or
+    within rounding of t (:data:`ROUNDING`), kept within the interval. A point inside on the plane u_min = 0
+    with no root there (t = −a_min²) has two nearest points, x_min = ±a_min √(1 − Σ_{j≠min} (x_j/a_j)²): the
+    + one is returned."""
     shape = u.shape
     u = u.reshape(-1, shape[-1])
     a2 = a * a
@@ -244,16 +249,20 @@ def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
     pole = -a2[k]
     t = pole + a[k] * np.maximum(np.abs(u[:, k]), 1e-12 * a[k])
     todo = np.arange(len(u))
+    a2u2 = a2 * u**2
     for _ in range(100):
-        uu, tt = u[todo], t[todo]
-        terms = a2 * uu**2 / (tt[:, None] + a2) ** 2
+        tt = t[todo]
+        inverse = 1.0 / (tt[:, None] + a2)
+        terms = a2u2[todo] * inverse * inverse
         F = terms.sum(axis=1)
-        dF = -2.0 * (terms / (tt[:, None] + a2)).sum(axis=1)
-        phi, dphi = F ** -0.5 - 1.0, -0.5 * F ** -1.5 * dF
+        dF = -2.0 * (terms * inverse).sum(axis=1)
+        root = F ** -0.5
+        phi, dphi = root - 1.0, -0.5 * root * dF / F
         new = tt - phi / np.where(dphi > 0, dphi, np.inf)
         new = np.where(new > pole, new, 0.5 * (tt + pole))
         t[todo] = new
-        todo = todo[np.abs(new - tt) > 1e-15 * a2[k]]
+        # converged: a step below 1e-15 of a_min², or within rounding of t itself (a far point: t ≫ a_min²)
+        todo = todo[np.abs(new - tt) > np.maximum(1e-15 * a2[k], ROUNDING * np.abs(new))]
         if not len(todo):
             break
     x = a2 * u / (t[:, None] + a2)
@@ -288,19 +297,26 @@ def _plane_point(P, S, a, quadrant):
     fade = np.clip(np.minimum(t, 1 - t) / AXIS_PLANE_FADE, 0.0, 1.0)
     mu_k = mu[rows, k]
     mu_k = np.where(mu_k > FAN_BLEND[0], FAN_BLEND[0] + fade * (mu_k - FAN_BLEND[0]), mu_k)
-    axis_plane = np.empty_like(P)
+    w = np.clip((mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 0.0, 1.0)
+    axis_plane = np.zeros_like(P)                              # needed where w > 0
     for axis in range(3):
         rest = [i for i in range(3) if i != axis]
-        on = k == axis
+        on = (k == axis) & (w > 0.0)
+        if not on.any():
+            continue
         axis_plane[on, axis] = sv[on, axis]
         axis_plane[np.ix_(on, rest)] = nearest_on_ellipsoid(sv[np.ix_(on, rest)], a[rest])
-    points = r1[:, None] + _FAN_NODES[None, :, None] * chord[:, None]
-    weights = np.polynomial.legendre.leggauss(FAN_NODES)[1]
-    blades = (_unit(nearest_on_ellipsoid(points, a) - points) * weights[None, :, None]).sum(axis=1)
-    fan = nearest_on_ellipsoid(0.5 * (r1 + r2) + _unit(blades), a)
-    w = np.clip((mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 0.0, 1.0)[:, None]
-    c1 = np.where(w >= 1.0, axis_plane, nearest_on_ellipsoid(w * axis_plane + (1 - w) * fan, a))
-    c1 = np.where(w <= 0.0, fan, c1)
+    c1 = axis_plane                                            # w = 1: the axis plane alone
+    fanned = np.flatnonzero(w < 1.0)
+    if len(fanned):                                            # the fan (each point's own: a subset is exact)
+        r1f, chord_f = r1[fanned], chord[fanned]
+        points = r1f[:, None] + _FAN_NODES[None, :, None] * chord_f[:, None]
+        blades = (_unit(nearest_on_ellipsoid(points, a) - points) * _FAN_WEIGHTS[None, :, None]).sum(axis=1)
+        fan = nearest_on_ellipsoid(0.5 * (r1f + r2[fanned]) + _unit(blades), a)
+        wf = w[fanned, None]
+        blend = wf[:, 0] > 0.0
+        fan[blend] = nearest_on_ellipsoid(wf[blend] * axis_plane[fanned[blend]] + (1 - wf[blend]) * fan[blend], a)
+        c1[fanned] = fan
     if quadrant is not None:
         axis, sign = quadrant
         c1[:, axis] = np.where(np.sign(c1[:, axis]) != sign, -c1[:, axis], c1[:, axis])
@@ -308,10 +324,11 @@ def _plane_point(P, S, a, quadrant):
 
 
 def _arc_length(A1, A2, start, span):
-    """Length of the ellipse (A1 cos τ, A2 sin τ) from τ = start over ``span`` [rad] (either sign)."""
-    tau = start[:, None] + 0.5 * span[:, None] * (1 + _GL_NODES[None])
-    speed = np.hypot(A1[:, None] * np.sin(tau), A2[:, None] * np.cos(tau))
-    return 0.5 * np.abs(span) * (speed * _GL_WEIGHTS).sum(axis=1)
+    """Length of the ellipse (A1 cos τ, A2 sin τ) from τ = start over ``span`` [rad] (either sign): with the
+    speed A2 √(1 − m sin² τ), m = 1 − (A1/A2)² (m < 0 where A1 > A2), it is A2 |E(start + span | m) − E(start | m)|,
+    E the incomplete elliptic integral of the second kind (:func:`scipy.special.ellipeinc`)."""
+    m = 1.0 - (A1 / A2) ** 2
+    return A2 * np.abs(ellipeinc(start + span, m) - ellipeinc(start, m))
 
 
 class _Section:
@@ -379,15 +396,13 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
             # the tangent points from P and S: where their polar lines cut the ellipse
             b1 = np.arctan2(v1, u1) + sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u1, v1)))
             b2 = np.arctan2(v2, u2) - sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u2, v2)))
-            span = sense * np.mod(sense * (b2 - b1), 2 * np.pi)
-            arc = _arc_length(section.A1, section.A2, b1, span)
             near = np.linalg.norm(point(b1) - c1, axis=1) + np.linalg.norm(point(b2) - c1, axis=1)
-            options.append((b1, b2, arc, near))
-        (b1p, b2p, arcp, nearp), (b1m, b2m, arcm, nearm) = options
+            options.append((b1, b2, near))
+        (b1p, b2p, nearp), (b1m, b2m, nearm) = options
         plus = nearp <= nearm
-        t1[f] = point(np.where(plus, b1p, b1m))
-        t2[f] = point(np.where(plus, b2p, b2m))
-        surface[f] = np.where(plus, arcp, arcm)
+        b1, b2, sense = np.where(plus, b1p, b1m), np.where(plus, b2p, b2m), np.where(plus, 1.0, -1.0)
+        t1[f], t2[f] = point(b1), point(b2)
+        surface[f] = _arc_length(section.A1, section.A2, b1, sense * np.mod(sense * (b2 - b1), 2 * np.pi))
     return _segment(P, S, active, t1, t2, surface)
 
 
