@@ -50,7 +50,16 @@ from pipeline.blas_threads import with_limited_blas_threads
 from pipeline.errors import InputError
 from pipeline.multibody.natural_coordinates import GROUND_BODY, Model
 from pipeline.musculoskeletal.muscle_set import MuscleSet, PathPoint, WrapSurface
-from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES, wrap_cylinder, wrap_ellipsoid, wrap_sphere
+from pipeline.musculoskeletal.wrapping import (
+    ARC_SAMPLES,
+    QUADRANT_SIDES,
+    cylinder_arc,
+    ellipsoid_arc,
+    sphere_arc,
+    wrap_cylinder,
+    wrap_ellipsoid,
+    wrap_sphere,
+)
 
 
 @dataclass(frozen=True)
@@ -124,16 +133,16 @@ class _BoundSurface:
         return centre, axes
 
     def within_reach(self, P, S, centre) -> np.ndarray:
-        """(f,) whether the segment P → S (f, 3) [m] comes, at each frame, within the sphere round the surface
-        (centre (f, 3)) that holds it. A wrap applies only there (OpenSim would also wrap a segment that passes
+        """(…, f) whether the segment P → S (…, f, 3) [m] comes, at each frame, within the sphere round the
+        surface (centre (f, 3)) that holds it. A wrap applies only there (OpenSim would also wrap a segment that passes
         a constrained quadrant's wrong side without cutting the surface: that case is not reproduced), and
         the test is per frame so that a frame's path does not depend on the other frames computed with it."""
         s = self.surface
         reach = {"cylinder": math.hypot(s.radius, s.length / 2), "sphere": s.radius}.get(
             s.kind, max(s.dimensions or (0.0,)))
         d = S - P
-        t = np.clip(((centre - P) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
-        return np.linalg.norm(P + t[:, None] * d - centre, axis=1) < reach
+        t = np.clip(((centre - P) * d).sum(axis=-1) / np.maximum((d * d).sum(axis=-1), 1e-300), 0.0, 1.0)
+        return np.linalg.norm(P + t[..., None] * d - centre, axis=-1) < reach
 
     def wrap(self, P, S):
         """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere`` or ``wrap_ellipsoid`` of
@@ -145,6 +154,37 @@ class _BoundSurface:
             return wrap_ellipsoid(P, S, s.dimensions, QUADRANT_SIDES[s.quadrant])
         return wrap_sphere(P, S, s.radius, QUADRANT_SIDES[s.quadrant])
 
+    def arc(self, P, S, samples: int = ARC_SAMPLES) -> np.ndarray:
+        """The drawn arc (f, samples, 3) [m] of :meth:`wrap` of local P, S (f, 3), in the surface's frame, from
+        one tangent point to the other: :func:`~pipeline.musculoskeletal.wrapping.cylinder_arc`, ``sphere_arc``
+        or ``ellipsoid_arc`` (the straight segment where the wrap is inactive)."""
+        s, seg = self.surface, self.wrap(P, S)
+        if s.kind == "cylinder":
+            return cylinder_arc(P, seg, s.radius, samples)
+        if s.kind == "ellipsoid":
+            return ellipsoid_arc(P, seg, s.dimensions, samples)
+        return sphere_arc(P, seg, s.radius, samples)
+
+
+
+def _affine_parts(model: Model, link: str, xyz) -> tuple[np.ndarray, np.ndarray]:
+    """A point at ``xyz`` [m] in ``link``: r = C q + r0, as (C (3, n_q), r0 (3,)) (r0 = 0 off ground)."""
+    ref = model.locate(link, xyz)
+    return model.point_jacobian(ref), (ref.position_ground if ref.body == GROUND_BODY else np.zeros(3))
+
+
+def bind_surface(model: Model, s: WrapSurface) -> _BoundSurface:
+    """The wrapping surface ``s`` on ``model`` (:class:`_BoundSurface`: its frame in ground and the map of a
+    point on it, affine in q)."""
+    C_origin, r0_origin = _affine_parts(model, s.link, np.zeros(3))
+    slopes = [_affine_parts(model, s.link, e) for e in np.eye(3)]
+    dC = np.array([Ck - C_origin for Ck, _ in slopes])
+    dr0 = np.array([rk - r0_origin for _, rk in slopes])
+    rotation = Rotation.from_euler("XYZ", s.rotation).as_matrix()
+    centre = np.asarray(s.xyz, float)
+    return _BoundSurface(s, C_origin, dC, r0_origin, dr0, rotation, centre,
+                         C_origin + np.einsum("c,ciq->iq", centre, dC), r0_origin + centre @ dr0,
+                         np.einsum("ck,ciq->kiq", rotation, dC), rotation.T @ dr0)
 
 
 SETTLED = 1e-10
@@ -168,6 +208,29 @@ def _neighbour(nodes: list, i: int, step: int) -> np.ndarray:
         position[take] = nodes[k].position[take]
         found |= here
     return position
+
+
+def _arcs(nodes: list) -> list[tuple]:
+    """Per frame, ``(i, surface, before, after)`` for each wrap in use (:attr:`PathKinematics.arcs`): nodes ``i``
+    and ``i + 1`` its tangent points, ``before`` the last node before ``i`` and ``after`` the first after ``i + 1``
+    that the path passes at that frame. Frames alike (the same wraps in use, between the same nodes) share one
+    tuple."""
+    n_f = len(nodes[0].position)
+    on_surface = [(k, n) for k, n in enumerate(nodes) if n.surface_after is not None]
+    if not on_surface:
+        return [()] * n_f
+    used = np.array([np.ones(n_f, bool) if n.use is None else n.use for n in nodes])     # (nodes, f)
+    index = np.arange(len(nodes))[:, None]
+    last_used = np.maximum.accumulate(np.where(used, index, -1), axis=0)                # at or before each node
+    next_used = np.minimum.accumulate(np.where(used, index, len(nodes))[::-1], axis=0)[::-1]   # at or after
+    keys = np.stack([np.where(used[k], k, -1) for k, _ in on_surface] +
+                    [last_used[k - 1] for k, _ in on_surface] + [next_used[k + 2] for k, _ in on_surface], axis=1)
+    alike, which = (keys, np.zeros(1, int)) if n_f == 1 else np.unique(keys, axis=0, return_inverse=True)
+    names = [n.surface.surface.name for _, n in on_surface]
+    n_on = len(on_surface)
+    table = [tuple((int(key[j]), names[j], int(key[n_on + j]), int(key[2 * n_on + j]))
+                   for j in range(n_on) if key[j] >= 0) for key in alike]
+    return [table[w] for w in which.ravel()]
 
 
 class _Node:
@@ -255,8 +318,9 @@ class MusclePaths:
             if s.link not in known_links:
                 raise InputError(f"link '{s.link}' is not in {model.file.name}", file=muscle_set.source,
                                  item=f"surface '{s.name}'", fix="use one of: " + ", ".join(sorted(known_links)))
-        bound_surfaces = {name: self._bind_surface(s) for name, s in surfaces.items()
+        bound_surfaces = {name: bind_surface(model, s) for name, s in surfaces.items()
                           if any(w.surface == name for m in muscle_set.muscles for w in m.wraps)}
+        self._surfaces = list(bound_surfaces.values())
         self._wraps = [[(bound_surfaces[w.surface], w.range) for w in m.wraps] for m in muscle_set.muscles]
         fixed = [m for m, pts in enumerate(self._points) if all(p.active is None and p.moving_joint is None
                                                                 for p in pts) and not self._wraps[m]]
@@ -266,33 +330,17 @@ class MusclePaths:
                                     {p.moving_joint for m in self._general for p in self._points[m]
                                      if p.moving_joint})
 
-    def _affine_parts(self, link: str, xyz) -> tuple[np.ndarray, np.ndarray]:
-        ref = self.model.locate(link, xyz)
-        C = self.model.point_jacobian(ref)
-        return C, (ref.position_ground if ref.body == GROUND_BODY else np.zeros(3))
-
     def _bind(self, p: PathPoint) -> _BoundPoint:
-        C, r0 = self._affine_parts(p.link, p.xyz)
+        C, r0 = _affine_parts(self.model, p.link, p.xyz)
         if p.moving is None:
             return _BoundPoint(p.link, C, r0, p.active)
         joint = p.moving[0]
-        C_origin, r0_origin = self._affine_parts(p.link, np.zeros(3))
-        slopes = [self._affine_parts(p.link, e) for e in np.eye(3)]
+        C_origin, r0_origin = _affine_parts(self.model, p.link, np.zeros(3))
+        slopes = [_affine_parts(self.model, p.link, e) for e in np.eye(3)]
         table = p.table()
         return _BoundPoint(p.link, C, r0, p.active, joint, table, table.derivative(), C_origin,
                            np.array([Ck - C_origin for Ck, _ in slopes]), r0_origin,
                            np.array([rk - r0_origin for _, rk in slopes]))
-
-    def _bind_surface(self, s: WrapSurface) -> _BoundSurface:
-        C_origin, r0_origin = self._affine_parts(s.link, np.zeros(3))
-        slopes = [self._affine_parts(s.link, e) for e in np.eye(3)]
-        dC = np.array([Ck - C_origin for Ck, _ in slopes])
-        dr0 = np.array([rk - r0_origin for _, rk in slopes])
-        rotation = Rotation.from_euler("XYZ", s.rotation).as_matrix()
-        centre = np.asarray(s.xyz, float)
-        return _BoundSurface(s, C_origin, dC, r0_origin, dr0, rotation, centre,
-                             C_origin + np.einsum("c,ciq->iq", centre, dC), r0_origin + centre @ dr0,
-                             np.einsum("ck,ciq->kiq", rotation, dC), rotation.T @ dr0)
 
     def _stack(self, muscles: list[int]) -> _StackedPaths:
         n_q = self.model.n_q
@@ -321,7 +369,8 @@ class MusclePaths:
         parts = [self._stacked_kinematics(q)] if self._stacked is not None else []
         if self._general:
             angles = {j: np.atleast_1d(self.model.joint_angle(q, j)) for j in self._angle_joints}
-            parts += [self._muscle_kinematics(m, q, angles) for m in self._general]
+            placed = {id(b): b.frame(q) for b in self._surfaces}       # each surface's frame once, for every muscle
+            parts += [self._muscle_kinematics(m, q, angles, placed) for m in self._general]
         if len(parts) == 1 and len(parts[0][0]) == self.n_muscles:     # all stacked (in order) or one muscle
             _, length, gradient, points, arcs = parts[0]
         else:
@@ -355,9 +404,9 @@ class MusclePaths:
         r = (q @ s.position_map + s.position_offset).reshape(n_f, -1, 3)             # (f, K, 3)
         return s.muscles, length, gradient, [r[:, points] for points in s.point_slices], [None] * len(s.muscles)
 
-    def _muscle_kinematics(self, m, q, angles):
+    def _muscle_kinematics(self, m, q, angles, placed):
         """([m], length (f, 1), gradient (f, 1, n_q), points, arcs) of muscle m (with conditional or moving points,
-        or wraps)."""
+        or wraps); ``placed``: each surface's (centre, axes) at the frames q, by ``id`` of its bound surface."""
         pts = self._points[m]
         n_f, n_q = q.shape
         pos = np.empty((n_f, len(pts), 3))
@@ -384,7 +433,7 @@ class MusclePaths:
         present[:, 0] = present[:, -1] = True                          # keep at least origin and insertion
         length, gradient = np.empty(n_f), np.empty((n_f, n_q))
         if self._wraps[m]:
-            return self._wrapped_kinematics(m, q, pos, jac, present)
+            return self._wrapped_kinematics(m, q, pos, jac, present, placed)
         for pattern in np.unique(present, axis=0):
             frames = np.all(present == pattern, axis=1)
             idx = np.flatnonzero(pattern)
@@ -406,22 +455,23 @@ class MusclePaths:
         points = pos if present.all() else [pos[f][present[f]] for f in range(n_f)]
         return [m], length[:, None], gradient[:, None], [points], [None]
 
-    def _wrapped_kinematics(self, m, q, pos, jac, present):
+    def _wrapped_kinematics(self, m, q, pos, jac, present, placed):
         """As :meth:`_muscle_kinematics`, for muscle m with wraps: per pattern of present points, the path's
         nodes (present points, then the two tangent points of each wrap on each segment it touches at some
-        frame, at the segment's first node at the frames where it does not), its straight segments and its
-        parts on surfaces."""
+        frame, at the segment's first node at the frames where it does not; :meth:`_place_wrap`), settled
+        together when there are several (:meth:`_settle`), its straight segments and its parts on surfaces."""
         n_f, n_q = q.shape
         length, gradient = np.empty(n_f), np.empty((n_f, n_q))
         points, arcs = [None] * n_f, [()] * n_f
         patterns = present[:1] if present.all() else np.unique(present, axis=0)
         for pattern in patterns:
-            frames = np.flatnonzero(np.all(present == pattern, axis=1))
-            qf = q[frames]
+            every = len(patterns) == 1
+            frames = np.arange(n_f) if every else np.flatnonzero(np.all(present == pattern, axis=1))
             idx = [int(k) for k in np.flatnonzero(pattern)]
-            if np.any(np.linalg.norm(np.diff(pos[frames][:, idx], axis=1), axis=2) < 1e-12):
+            r = pos[:, idx] if every else pos[frames][:, idx]
+            if np.any(np.linalg.norm(np.diff(r, axis=1), axis=2) < 1e-12):
                 raise self._coincident_points(m)
-            nodes = [_Node(pos[frames, k], jac[k] if jac[k].ndim == 2 else jac[k][frames]) for k in idx]
+            nodes = [_Node(r[:, j], jac[k] if jac[k].ndim == 2 else jac[k][frames]) for j, k in enumerate(idx)]
             node_of = dict(zip(idx, nodes))                           # path point → node
             pairs = []                                                 # (surface, centre, axes, T₁, T₂)
             for bound, point_range in self._wraps[m]:
@@ -430,32 +480,11 @@ class MusclePaths:
                 inside = [k for k in idx if first <= k <= last]
                 if len(inside) < 2:
                     continue
-                start, end = nodes.index(node_of[inside[0]]), nodes.index(node_of[inside[-1]])
-                centre, axes = bound.frame(qf)
-                reach = {i: bound.within_reach(nodes[i].position, nodes[i + 1].position, centre)
-                         for i in range(start, end) if nodes[i].surface_after is None}
-                candidates = [i for i, near in reach.items() if near.any()]
-                if not candidates:
-                    continue
-                P = np.concatenate([nodes[i].position for i in candidates])
-                S = np.concatenate([nodes[i + 1].position for i in candidates])
-                rep = (len(candidates), 1)
-                seg = bound.wrap(np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), P - np.tile(centre, rep)),
-                                 np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), S - np.tile(centre, rep)))
-                near = np.concatenate([reach[i] for i in candidates])
-                usable = (seg.active & near & (np.linalg.norm(S - P, axis=1) > 1e-12)).reshape(len(candidates), -1)
-                use = usable & (np.cumsum(usable, axis=0) == 1)          # the first segment it touches
-                for c in reversed(range(len(candidates))):                # from the last: node numbers stay valid
-                    if not use[c].any():
-                        continue
-                    i, rows = candidates[c], slice(c * len(frames), (c + 1) * len(frames))
-                    fallback = nodes[i]
-                    ends = [_Node(np.where(use[c][:, None], centre + np.einsum("fij,fj->fi", axes, t[rows]),
-                                           fallback.position), surface=bound, local=t[rows], use=use[c],
-                                  fallback=fallback) for t in (seg.t1, seg.t2)]
-                    ends[0].surface_after = np.where(use[c], seg.surface_length[rows], 0.0)
-                    nodes[i + 1:i + 1] = ends
-                    pairs.append((bound, centre, axes, *ends))
+                centre, axes = placed[id(bound)]
+                if not every:
+                    centre, axes = centre[frames], axes[frames]
+                span = (nodes.index(node_of[inside[0]]), nodes.index(node_of[inside[-1]]))
+                pairs += self._place_wrap(nodes, span, bound, centre, axes)
             if len(pairs) > 1:
                 self._settle(nodes, pairs)
             r = np.stack([n.position for n in nodes], axis=1)           # (f, nodes, 3)
@@ -473,19 +502,49 @@ class MusclePaths:
                 n.weight = np.where(n.use[:, None], n.weight, 0.0)
             length[frames] = seg_len.sum(axis=1) + sum(n.surface_after for n in nodes if n.surface_after is not None)
             gradient[frames] = sum(n.gradient() for n in nodes)
-            on_surface = [(k, n) for k, n in enumerate(nodes) if n.surface_after is not None]
-            used = np.array([np.ones(len(frames), bool) if n.use is None else n.use for n in nodes])  # (nodes, f)
-            for j, f in enumerate(frames):
-                through = np.flatnonzero(used[:, j])                     # the nodes the path passes at frame j
-                arcs[f] = tuple((k, n.surface.surface.name, int(through[np.searchsorted(through, k) - 1]),
-                                 int(through[np.searchsorted(through, k + 1) + 1]))
-                                for k, n in on_surface if n.use[j])
-            if len(patterns) == 1:
+            for j, frame_arcs in zip(frames, _arcs(nodes)):
+                arcs[j] = frame_arcs
+            if every:
                 points = r
             else:
                 for j, f in enumerate(frames):
                     points[f] = r[j]
         return [m], length[:, None], gradient[:, None], [points], [arcs]
+
+    @staticmethod
+    def _place_wrap(nodes: list[_Node], span: tuple[int, int], bound: _BoundSurface, centre, axes) -> list:
+        """Wrap ``bound`` (its centre (f, 3) and axes (f, 3, 3) at the frames) over the first straight segment
+        between ``nodes[span[0]]`` and ``nodes[span[1]]`` that it touches at each frame (all candidate segments
+        in one call): its two tangent points are inserted after that segment's first node (standing on that node
+        at the frames where the wrap touches no segment there). Returns the new pairs (surface, centre, axes,
+        T₁, T₂), at most one per candidate segment."""
+        candidates = [i for i in range(*span) if nodes[i].surface_after is None]
+        P = np.stack([nodes[i].position for i in candidates])          # (segments, f, 3)
+        S = np.stack([nodes[i + 1].position for i in candidates])
+        near = bound.within_reach(P, S, centre)                        # (segments, f)
+        reached = near.any(axis=1)
+        if not reached.any():
+            return []
+        if not reached.all():
+            candidates = [i for i, k in zip(candidates, reached) if k]
+            P, S, near = P[reached], S[reached], near[reached]
+        n_c, n_f = near.shape
+        seg = bound.wrap(np.einsum("cfi,fij->cfj", P - centre, axes).reshape(-1, 3),
+                         np.einsum("cfi,fij->cfj", S - centre, axes).reshape(-1, 3))
+        usable = seg.active.reshape(n_c, n_f) & near & (np.linalg.norm(S - P, axis=2) > 1e-12)
+        use = usable & (np.cumsum(usable, axis=0) == 1)                # the first segment it touches
+        pairs = []
+        for c in reversed(range(n_c)):                                 # from the last: node numbers stay valid
+            if not use[c].any():
+                continue
+            i, rows = candidates[c], slice(c * n_f, (c + 1) * n_f)
+            fallback = nodes[i]
+            ends = [_Node(np.where(use[c][:, None], centre + np.einsum("fij,fj->fi", axes, t[rows]), fallback.position),
+                          surface=bound, local=t[rows], use=use[c], fallback=fallback) for t in (seg.t1, seg.t2)]
+            ends[0].surface_after = np.where(use[c], seg.surface_length[rows], 0.0)
+            nodes[i + 1:i + 1] = ends
+            pairs.append((bound, centre, axes, *ends))
+        return pairs
 
     @staticmethod
     def _settle(nodes: list[_Node], pairs: list) -> None:

@@ -29,17 +29,9 @@ from pipeline.io.scene import (
 from pipeline.multibody.loads import Loads
 from pipeline.multibody.natural_coordinates import Model
 from pipeline.multibody.rotations import body_fixed_rotation
-from pipeline.musculoskeletal.muscle_set import MuscleSet, WrapSurface
-from pipeline.musculoskeletal.wrapping import (
-    ARC_SAMPLES,
-    QUADRANT_SIDES,
-    cylinder_arc,
-    ellipsoid_arc,
-    sphere_arc,
-    wrap_cylinder,
-    wrap_ellipsoid,
-    wrap_sphere,
-)
+from pipeline.musculoskeletal.muscle_set import MuscleSet
+from pipeline.musculoskeletal.paths import bind_surface
+from pipeline.musculoskeletal.wrapping import ARC_SAMPLES
 
 SURFACE_COLOR = "#4a90d9"
 """The colour wrapping surfaces are drawn in (blue, apart from the bone colour)."""
@@ -163,31 +155,6 @@ def surface_shapes(muscle_set: MuscleSet | None) -> dict[str, list]:
     return shapes
 
 
-def _surface_frame(model: Model, q: np.ndarray, s: WrapSurface) -> tuple[np.ndarray, np.ndarray]:
-    """The centre (f, 3) [m] and axes (f, 3, 3) (columns) of surface ``s`` in ground at the frames ``q``."""
-    axes = body_fixed_rotation("xyz", s.rotation)
-    centre = np.asarray(model.point_position(q, model.locate(s.link, s.xyz))).reshape(len(q), 3)
-    ends = [np.asarray(model.point_position(q, model.locate(s.link, np.asarray(s.xyz) + axes[:, k]))).reshape(len(q), 3)
-            for k in range(3)]
-    return centre, np.stack([e - centre for e in ends], axis=2)
-
-
-def _arc(s: WrapSurface, P: np.ndarray, S: np.ndarray, samples: int) -> np.ndarray:
-    """The arc (f, samples, 3) of the wrap of P → S (f, 3) over ``s``, in its frame, from one tangent point to
-    the other (:func:`~pipeline.musculoskeletal.wrapping.cylinder_arc`, ``sphere_arc``, ``ellipsoid_arc``)."""
-    quadrant = QUADRANT_SIDES[s.quadrant]
-    if s.kind == "cylinder":
-        seg = wrap_cylinder(P, S, s.radius, s.length, quadrant)
-        arc = cylinder_arc(P, seg, s.radius, samples)
-    elif s.kind == "sphere":
-        seg = wrap_sphere(P, S, s.radius, quadrant)
-        arc = sphere_arc(P, seg, s.radius, samples)
-    else:
-        seg = wrap_ellipsoid(P, S, s.dimensions, quadrant)
-        arc = ellipsoid_arc(P, seg, s.dimensions, samples)
-    return arc
-
-
 def drawn_path_points(model: Model, muscle_set: MuscleSet | None, q: np.ndarray, path_points, path_arcs=None,
                       samples: int = ARC_SAMPLES):
     """The muscle paths as drawn: ``path_points`` (per muscle, per frame, (k, 3) [m] ground; a wrapped path's
@@ -199,17 +166,16 @@ def drawn_path_points(model: Model, muscle_set: MuscleSet | None, q: np.ndarray,
     if muscle_set is None or path_points is None or path_arcs is None or not muscle_set.surfaces:
         return path_points
     q = np.atleast_2d(q)
-    surfaces = {s.name: s for s in muscle_set.surfaces}
+    surfaces = {s.name: bind_surface(model, s) for s in muscle_set.surfaces}
     drawn = []
     for frames, arcs in zip(path_points, path_arcs):
         inner: dict[int, dict[int, np.ndarray]] = {}                  # frame → tangent point index → arc inside
         for name in {arc[1] for frame_arcs in arcs for arc in frame_arcs}:
-            s = surfaces[name]
             wraps = [(f, arc) for f, frame_arcs in enumerate(arcs) for arc in frame_arcs if arc[1] == name]
-            centre, axes = _surface_frame(model, q[[f for f, _ in wraps]], s)
+            centre, axes = surfaces[name].frame(q[[f for f, _ in wraps]])
             P = np.stack([frames[f][before] for f, (_, _, before, _) in wraps]) - centre
             S = np.stack([frames[f][after] for f, (_, _, _, after) in wraps]) - centre
-            arc = _arc(s, np.einsum("fij,fi->fj", axes, P), np.einsum("fij,fi->fj", axes, S), samples)
+            arc = surfaces[name].arc(np.einsum("fij,fi->fj", axes, P), np.einsum("fij,fi->fj", axes, S), samples)
             points = centre[:, None] + np.einsum("fkj,fij->fki", arc[:, 1:-1], axes)
             for (f, (i, _, _, _)), p in zip(wraps, points):
                 inner.setdefault(f, {})[i] = p
