@@ -103,9 +103,21 @@ class WrappedSegment:
     d_last: np.ndarray
 
 
+def _norm(v: np.ndarray) -> np.ndarray:
+    """|v| along the last axis (np.linalg.norm's arithmetic, without its overhead on a few rows)."""
+    return np.sqrt((v * v).sum(axis=-1))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b along the last axis (np.cross's arithmetic, without its overhead on a few rows)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     """v / |v| along the last axis (0 where v = 0)."""
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    norm = _norm(v)[..., None]
     return v / np.where(norm > 0, norm, 1.0)
 
 
@@ -116,9 +128,9 @@ def _segment(P, S, active, t1, t2, surface_length) -> WrappedSegment:
     surface_length = np.where(active, surface_length, 0.0)
     first = P - t1
     last = S - t2
-    n_first = np.linalg.norm(first, axis=1)
-    straight = np.linalg.norm(S - P, axis=1)
-    length = np.where(active, n_first + surface_length + np.linalg.norm(last, axis=1), straight)
+    n_first = _norm(first)
+    straight = _norm(S - P)
+    length = np.where(active, n_first + surface_length + _norm(last), straight)
     d_first = _unit(first)
     d_last = np.where(active[:, None], _unit(last), -d_first)
     return WrappedSegment(active, length, surface_length, np.where(active[:, None], t1, P),
@@ -190,16 +202,16 @@ def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
     docstring); P, S (n, 3) [m] in the sphere's frame."""
     P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
     R = float(radius)
-    rho1, rho2 = np.linalg.norm(P, axis=1), np.linalg.norm(S, axis=1)
+    rho1, rho2 = _norm(P), _norm(S)
     outside = (rho1 > R) & (rho2 > R)
     rho1, rho2 = np.where(outside, rho1, 2 * R), np.where(outside, rho2, 2 * R)
     al1, al2 = np.arccos(R / rho1), np.arccos(R / rho2)
-    normal = np.cross(P, S)
-    sin_g = np.linalg.norm(normal, axis=1)
+    normal = _cross(P, S)
+    sin_g = _norm(normal)
     gamma = np.arctan2(sin_g, (P * S).sum(axis=1))
     planar = sin_g > 1e-14 * rho1 * rho2
     e1 = P / rho1[:, None]
-    e2 = np.cross(np.where(planar[:, None], normal, [[0.0, 0.0, 1.0]]) / np.where(planar, sin_g, 1.0)[:, None], e1)
+    e2 = _cross(np.where(planar[:, None], normal, [[0.0, 0.0, 1.0]]) / np.where(planar, sin_g, 1.0)[:, None], e1)
     short = gamma - al1 - al2
     sense = np.ones_like(gamma)
     if quadrant is not None:
@@ -249,20 +261,28 @@ def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
     pole = -a2[k]
     t = pole + a[k] * np.maximum(np.abs(u[:, k]), 1e-12 * a[k])
     todo = np.arange(len(u))
-    a2u2 = a2 * u**2
+    a2u2 = (a2 * u**2).T.copy()                                # (d, n): rows contiguous, summed row by row
+    a2_column = a2[:, None]
     for _ in range(100):
-        tt = t[todo]
-        inverse = 1.0 / (tt[:, None] + a2)
-        terms = a2u2[todo] * inverse * inverse
-        F = terms.sum(axis=1)
-        dF = -2.0 * (terms * inverse).sum(axis=1)
+        every = len(todo) == len(u)
+        tt, numerator = (t, a2u2) if every else (t[todo], a2u2[:, todo])
+        inverse = 1.0 / (tt + a2_column)
+        terms = numerator * inverse
+        terms *= inverse
+        F = terms.sum(axis=0)
+        terms *= inverse
+        dF = -2.0 * terms.sum(axis=0)
         root = F ** -0.5
         phi, dphi = root - 1.0, -0.5 * root * dF / F
         new = tt - phi / np.where(dphi > 0, dphi, np.inf)
         new = np.where(new > pole, new, 0.5 * (tt + pole))
-        t[todo] = new
         # converged: a step below 1e-15 of a_min², or within rounding of t itself (a far point: t ≫ a_min²)
-        todo = todo[np.abs(new - tt) > np.maximum(1e-15 * a2[k], ROUNDING * np.abs(new))]
+        going = np.abs(new - tt) > np.maximum(1e-15 * a2[k], ROUNDING * np.abs(new))
+        if every:
+            t = new
+        else:
+            t[todo] = new
+        todo = todo[going]
         if not len(todo):
             break
     x = a2 * u / (t[:, None] + a2)
@@ -289,7 +309,7 @@ def _plane_point(P, S, a, quadrant):
     r1 = P + ((-B - root) / (2 * A))[:, None] * d
     r2 = P + ((-B + root) / (2 * A))[:, None] * d
     chord = r2 - r1
-    mu = np.abs(d) / np.linalg.norm(d, axis=1, keepdims=True)
+    mu = np.abs(d) / _norm(d)[:, None]
     k = np.argmax(mu, axis=1)
     rows = np.arange(len(P))
     t = -r1[rows, k] / np.where(chord[rows, k] == 0, 1e-300, chord[rows, k])
@@ -385,9 +405,9 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
         f = np.flatnonzero(active)
         p, s_ = P[f], S[f]
         c1 = _plane_point(p, s_, a, quadrant)
-        normal = _unit(np.cross(s_ - p, c1 - p))
+        normal = _unit(_cross(s_ - p, c1 - p))
         e1 = _unit(c1 - p - ((c1 - p) * normal).sum(axis=1, keepdims=True) * normal)
-        e2 = np.cross(normal, e1)
+        e2 = _cross(normal, e1)
         section = _Section(c1, np.stack([e1, e2], axis=2), a)
         point = section.point
         (u1, v1), (u2, v2) = section.coords(p), section.coords(s_)
@@ -396,7 +416,7 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
             # the tangent points from P and S: where their polar lines cut the ellipse
             b1 = np.arctan2(v1, u1) + sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u1, v1)))
             b2 = np.arctan2(v2, u2) - sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u2, v2)))
-            near = np.linalg.norm(point(b1) - c1, axis=1) + np.linalg.norm(point(b2) - c1, axis=1)
+            near = _norm(point(b1) - c1) + _norm(point(b2) - c1)
             options.append((b1, b2, near))
         (b1p, b2p, nearp), (b1m, b2m, nearm) = options
         plus = nearp <= nearm
@@ -463,11 +483,11 @@ def ellipsoid_arc(P: np.ndarray, segment: WrappedSegment, dimensions, samples: i
     P = np.atleast_2d(np.asarray(P, float))
     a = np.asarray(dimensions, float)
     out = _straight(segment, samples)
-    on = segment.active & (np.linalg.norm(segment.t2 - segment.t1, axis=1) > 0)
+    on = segment.active & (_norm(segment.t2 - segment.t1) > 0)
     if on.any():
         p, t1, t2 = P[on], segment.t1[on], segment.t2[on]
         e1 = _unit(t1 - p)
-        e2 = _unit(np.cross(np.cross(e1, t2 - p), e1))
+        e2 = _unit(_cross(_cross(e1, t2 - p), e1))
         section = _Section(t1, np.stack([e1, e2], axis=2), a)
         (u1, v1), (u2, v2) = section.coords(t1), section.coords(t2)
         tau1, tau2 = np.arctan2(v1, u1), np.arctan2(v2, u2)
