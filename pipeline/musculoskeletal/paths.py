@@ -213,8 +213,8 @@ def _neighbour(nodes: list, i: int, step: int) -> np.ndarray:
 def _arcs(nodes: list) -> list[tuple]:
     """Per frame, ``(i, surface, before, after)`` for each wrap in use (:attr:`PathKinematics.arcs`): nodes ``i``
     and ``i + 1`` its tangent points, ``before`` the last node before ``i`` and ``after`` the first after ``i + 1``
-    that the path passes at that frame. Frames alike (the same wraps in use, between the same nodes) share one
-    tuple."""
+    that the path passes at that frame. Consecutive frames alike (the same wraps in use, between the same nodes)
+    share one tuple."""
     n_f = len(nodes[0].position)
     on_surface = [(k, n) for k, n in enumerate(nodes) if n.surface_after is not None]
     if not on_surface:
@@ -225,12 +225,14 @@ def _arcs(nodes: list) -> list[tuple]:
     next_used = np.minimum.accumulate(np.where(used, index, len(nodes))[::-1], axis=0)[::-1]   # at or after
     keys = np.stack([np.where(used[k], k, -1) for k, _ in on_surface] +
                     [last_used[k - 1] for k, _ in on_surface] + [next_used[k + 2] for k, _ in on_surface], axis=1)
-    alike, which = (keys, np.zeros(1, int)) if n_f == 1 else np.unique(keys, axis=0, return_inverse=True)
+    runs = np.flatnonzero(np.concatenate([[True], np.any(keys[1:] != keys[:-1], axis=1)]))   # frames alike in a row
     names = [n.surface.surface.name for _, n in on_surface]
     n_on = len(on_surface)
-    table = [tuple((int(key[j]), names[j], int(key[n_on + j]), int(key[2 * n_on + j]))
-                   for j in range(n_on) if key[j] >= 0) for key in alike]
-    return [table[w] for w in which.ravel()]
+    table = [tuple((key[j], names[j], key[n_on + j], key[2 * n_on + j]) for j in range(n_on) if key[j] >= 0)
+             for key in keys[runs].tolist()]
+    starts = np.zeros(n_f, int)
+    starts[runs] = 1
+    return [table[w] for w in (np.cumsum(starts) - 1).tolist()]
 
 
 class _Node:
