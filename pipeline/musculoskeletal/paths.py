@@ -503,7 +503,9 @@ class MusclePaths:
                 n.fallback.weight = n.fallback.weight + np.where(n.use[:, None], 0.0, n.weight)
                 n.weight = np.where(n.use[:, None], n.weight, 0.0)
             length[frames] = seg_len.sum(axis=1) + sum(n.surface_after for n in nodes if n.surface_after is not None)
-            gradient[frames] = sum(n.gradient() for n in nodes)
+            fixed = [n for n in nodes if n.surface is None and n.jacobian.ndim == 2]     # r = C q + r0: one product
+            gradient[frames] = np.stack([n.weight for n in fixed], axis=1).reshape(len(frames), -1) @ \
+                np.concatenate([n.jacobian for n in fixed]) + sum(n.gradient() for n in nodes if n not in fixed)
             for j, frame_arcs in zip(frames, _arcs(nodes)):
                 arcs[j] = frame_arcs
             if every:
