@@ -562,18 +562,25 @@ class MusclePaths:
         in a batch).
         At the fixed point the length is stationary in every tangent point, so the gradient stays exact."""
         settling = np.ones(len(nodes[0].position), dtype=bool)      # per frame: a frame's passes are its own
+        for _, _, _, n1, n2 in pairs:                                   # updated in place below: their own copies
+            n1.surface_after = n1.surface_after.copy()
+            for n in (n1, n2):
+                n.position, n.local = n.position.copy(), n.local.copy()
         for _ in range(SETTLE_PASSES):
             moved = np.zeros(len(settling))
             for bound, centre, axes, n1, n2 in pairs:
-                i = nodes.index(n1)
-                P, S = _neighbour(nodes, i, -1), _neighbour(nodes, i + 1, +1)
-                seg = bound.wrap(np.einsum("fij,fi->fj", axes, P - centre), np.einsum("fij,fi->fj", axes, S - centre))
-                update = (settling & n1.use & seg.active)[:, None]
-                for n, t in ((n1, seg.t1), (n2, seg.t2)):
-                    position = np.where(update, centre + np.einsum("fij,fj->fi", axes, t), n.position)
-                    moved = np.maximum(moved, np.abs(position - n.position).max(axis=1))
-                    n.position, n.local = position, np.where(update, t, n.local)
-                n1.surface_after = np.where(update[:, 0], seg.surface_length, n1.surface_after)
+                rows = np.flatnonzero(settling & n1.use)                # only the frames still settling are wrapped
+                if len(rows):
+                    i = nodes.index(n1)
+                    P, S = _neighbour(nodes, i, -1)[rows], _neighbour(nodes, i + 1, +1)[rows]
+                    c, a = centre[rows], axes[rows]
+                    seg = bound.wrap(np.einsum("fij,fi->fj", a, P - c), np.einsum("fij,fi->fj", a, S - c))
+                    on = rows[seg.active]
+                    for n, t in ((n1, seg.t1[seg.active]), (n2, seg.t2[seg.active])):
+                        position = centre[on] + np.einsum("fij,fj->fi", axes[on], t)
+                        moved[on] = np.maximum(moved[on], np.abs(position - n.position[on]).max(axis=1))
+                        n.position[on], n.local[on] = position, t
+                    n1.surface_after[on] = seg.surface_length[seg.active]
                 for n in nodes:              # in path order: a fallback is refreshed before the nodes on it
                     if n.fallback is not None:
                         n.position = np.where(n.use[:, None], n.position, n.fallback.position)
