@@ -134,8 +134,8 @@ class _BoundSurface:
 
     def within_reach(self, P, S, centre) -> np.ndarray:
         """(…, f) whether the segment P → S (…, f, 3) [m] comes, at each frame, within the sphere round the
-        surface (centre (f, 3)) that holds it. A wrap applies only there (OpenSim would also wrap a segment that passes
-        a constrained quadrant's wrong side without cutting the surface: that case is not reproduced), and
+        surface (centre (f, 3)) that holds it. A wrap applies only there (OpenSim would also wrap a segment that
+        passes a constrained quadrant's wrong side without cutting the surface: that case is not reproduced), and
         the test is per frame so that a frame's path does not depend on the other frames computed with it."""
         s = self.surface
         reach = {"cylinder": math.hypot(s.radius, s.length / 2), "sphere": s.radius}.get(
@@ -164,7 +164,6 @@ class _BoundSurface:
         if s.kind == "ellipsoid":
             return ellipsoid_arc(P, seg, s.dimensions, samples)
         return sphere_arc(P, seg, s.radius, samples)
-
 
 
 def _affine_parts(model: Model, link: str, xyz) -> tuple[np.ndarray, np.ndarray]:
@@ -559,7 +558,7 @@ class MusclePaths:
         stays the one of the first pass, and a frame where a wrap no longer touches keeps its last points.
         Each frame stops at its own first settled pass, so that a frame's path does not depend on the other
         frames computed with it (a frame that never settles takes its :data:`SETTLE_PASSES` passes, alone or
-        in a batch).
+        in a batch); a pass wraps only the frames still settling.
         At the fixed point the length is stationary in every tangent point, so the gradient stays exact."""
         settling = np.ones(len(nodes[0].position), dtype=bool)      # per frame: a frame's passes are its own
         for _, _, _, n1, n2 in pairs:                                   # updated in place below: their own copies
