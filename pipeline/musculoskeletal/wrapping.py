@@ -53,9 +53,9 @@ its component of largest magnitude μ = |d_k|, c₁ is
 and with a quadrant, c₁'s coordinate on that axis changes sign when it lies on the other side (OpenSim
 also moves it part-way back toward the plane of symmetry, "fan weight"; not done here). Unlike OpenSim,
 which finds the tangent points iteratively and sums a polyline of 1 mm pieces over the arc, the tangent
-points here are closed-form (the polar line of P) and the arc length is integrated (Gauss–Legendre, 64
-nodes), so an ellipsoid with three equal semi-axes gives the sphere's great circle. The wrap is active when
-the straight segment cuts the ellipsoid (both intersections between P and S), as in OpenSim.
+points here are closed-form (the polar line of P) and the arc length is an incomplete elliptic integral of
+the second kind (exact), so an ellipsoid with three equal semi-axes gives the sphere's great circle. The wrap
+is active when the straight segment cuts the ellipsoid (both intersections between P and S), as in OpenSim.
 
 Torus of tube radius r (``inner_radius``) round the circle of radius R (``outer_radius``) about z in the plane
 z = 0 (OpenSim's WrapTorus). OpenSim does not wrap on the torus itself: it places an unbounded cylinder of radius r
@@ -99,6 +99,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.special import ellipeinc
 
 QUADRANT_SIDES = {"all": None, "x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0),
              "-z": (2, -1.0)}
@@ -126,9 +127,21 @@ class WrappedSegment:
     d_last: np.ndarray
 
 
+def _norm(v: np.ndarray) -> np.ndarray:
+    """|v| along the last axis (np.linalg.norm's arithmetic, without its overhead on a few rows)."""
+    return np.sqrt((v * v).sum(axis=-1))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b along the last axis (np.cross's arithmetic, without its overhead on a few rows)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     """v / |v| along the last axis (0 where v = 0)."""
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    norm = _norm(v)[..., None]
     return v / np.where(norm > 0, norm, 1.0)
 
 
@@ -139,9 +152,9 @@ def _segment(P, S, active, t1, t2, surface_length) -> WrappedSegment:
     surface_length = np.where(active, surface_length, 0.0)
     first = P - t1
     last = S - t2
-    n_first = np.linalg.norm(first, axis=1)
-    straight = np.linalg.norm(S - P, axis=1)
-    length = np.where(active, n_first + surface_length + np.linalg.norm(last, axis=1), straight)
+    n_first = _norm(first)
+    straight = _norm(S - P)
+    length = np.where(active, n_first + surface_length + _norm(last), straight)
     d_first = _unit(first)
     d_last = np.where(active[:, None], _unit(last), -d_first)
     return WrappedSegment(active, length, surface_length, np.where(active[:, None], t1, P),
@@ -213,16 +226,16 @@ def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
     docstring); P, S (n, 3) [m] in the sphere's frame."""
     P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
     R = float(radius)
-    rho1, rho2 = np.linalg.norm(P, axis=1), np.linalg.norm(S, axis=1)
+    rho1, rho2 = _norm(P), _norm(S)
     outside = (rho1 > R) & (rho2 > R)
     rho1, rho2 = np.where(outside, rho1, 2 * R), np.where(outside, rho2, 2 * R)
     al1, al2 = np.arccos(R / rho1), np.arccos(R / rho2)
-    normal = np.cross(P, S)
-    sin_g = np.linalg.norm(normal, axis=1)
+    normal = _cross(P, S)
+    sin_g = _norm(normal)
     gamma = np.arctan2(sin_g, (P * S).sum(axis=1))
     planar = sin_g > 1e-14 * rho1 * rho2
     e1 = P / rho1[:, None]
-    e2 = np.cross(np.where(planar[:, None], normal, [[0.0, 0.0, 1.0]]) / np.where(planar, sin_g, 1.0)[:, None], e1)
+    e2 = _cross(np.where(planar[:, None], normal, [[0.0, 0.0, 1.0]]) / np.where(planar, sin_g, 1.0)[:, None], e1)
     short = gamma - al1 - al2
     sense = np.ones_like(gamma)
     if quadrant is not None:
@@ -249,8 +262,11 @@ FAN_BLEND = (0.7073, 0.9)
 AXIS_PLANE_FADE = 0.3
 """The share of the chord at either end over which the axis-plane c₁ fades into the fan (OpenSim's)."""
 
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(64)
-_FAN_NODES = 0.5 * (1 + np.polynomial.legendre.leggauss(FAN_NODES)[0])
+ROUNDING = 4 * np.finfo(float).eps
+"""A Newton step of :func:`nearest_on_ellipsoid` this small relative to t is rounding: the root is found."""
+
+_FAN_NODES, _FAN_WEIGHTS = np.polynomial.legendre.leggauss(FAN_NODES)
+_FAN_NODES = 0.5 * (1 + _FAN_NODES)
 
 
 def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -258,9 +274,10 @@ def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
 
     x_i = a_i² u_i/(t + a_i²) with t the root of F(t) = Σ a_i² u_i²/(t + a_i²)² = 1 in (−min a_i², ∞), where
     F decreases: Newton's method on F^(−1/2) = 1 (nearly linear near the pole, where F is not) from
-    t₀ = −a_min² + a_min |u_min| (left of the root), each point until its step is below 1e-15 of a_min²,
-    kept within the interval. A point inside on the plane u_min = 0 with no root there (t = −a_min²) has
-    two nearest points, x_min = ±a_min √(1 − Σ_{j≠min} (x_j/a_j)²): the + one is returned."""
+    t₀ = −a_min² + a_min |u_min| (left of the root), each point until its step is below 1e-15 of a_min² or
+    within rounding of t (:data:`ROUNDING`), kept within the interval. A point inside on the plane u_min = 0
+    with no root there (t = −a_min²) has two nearest points, x_min = ±a_min √(1 − Σ_{j≠min} (x_j/a_j)²): the
+    + one is returned."""
     shape = u.shape
     u = u.reshape(-1, shape[-1])
     a2 = a * a
@@ -268,16 +285,28 @@ def nearest_on_ellipsoid(u: np.ndarray, a: np.ndarray) -> np.ndarray:
     pole = -a2[k]
     t = pole + a[k] * np.maximum(np.abs(u[:, k]), 1e-12 * a[k])
     todo = np.arange(len(u))
+    a2u2 = (a2 * u**2).T.copy()                                # (d, n): rows contiguous, summed row by row
+    a2_column = a2[:, None]
     for _ in range(100):
-        uu, tt = u[todo], t[todo]
-        terms = a2 * uu**2 / (tt[:, None] + a2) ** 2
-        F = terms.sum(axis=1)
-        dF = -2.0 * (terms / (tt[:, None] + a2)).sum(axis=1)
-        phi, dphi = F ** -0.5 - 1.0, -0.5 * F ** -1.5 * dF
+        every = len(todo) == len(u)
+        tt, numerator = (t, a2u2) if every else (t[todo], a2u2[:, todo])
+        inverse = 1.0 / (tt + a2_column)
+        terms = numerator * inverse
+        terms *= inverse
+        F = terms.sum(axis=0)
+        terms *= inverse
+        dF = -2.0 * terms.sum(axis=0)
+        root = F ** -0.5
+        phi, dphi = root - 1.0, -0.5 * root * dF / F
         new = tt - phi / np.where(dphi > 0, dphi, np.inf)
         new = np.where(new > pole, new, 0.5 * (tt + pole))
-        t[todo] = new
-        todo = todo[np.abs(new - tt) > 1e-15 * a2[k]]
+        # converged: a step below 1e-15 of a_min², or within rounding of t itself (a far point: t ≫ a_min²)
+        going = np.abs(new - tt) > np.maximum(1e-15 * a2[k], ROUNDING * np.abs(new))
+        if every:
+            t = new
+        else:
+            t[todo] = new
+        todo = todo[going]
         if not len(todo):
             break
     x = a2 * u / (t[:, None] + a2)
@@ -304,7 +333,7 @@ def _plane_point(P, S, a, quadrant):
     r1 = P + ((-B - root) / (2 * A))[:, None] * d
     r2 = P + ((-B + root) / (2 * A))[:, None] * d
     chord = r2 - r1
-    mu = np.abs(d) / np.linalg.norm(d, axis=1, keepdims=True)
+    mu = np.abs(d) / _norm(d)[:, None]
     k = np.argmax(mu, axis=1)
     rows = np.arange(len(P))
     t = -r1[rows, k] / np.where(chord[rows, k] == 0, 1e-300, chord[rows, k])
@@ -312,19 +341,26 @@ def _plane_point(P, S, a, quadrant):
     fade = np.clip(np.minimum(t, 1 - t) / AXIS_PLANE_FADE, 0.0, 1.0)
     mu_k = mu[rows, k]
     mu_k = np.where(mu_k > FAN_BLEND[0], FAN_BLEND[0] + fade * (mu_k - FAN_BLEND[0]), mu_k)
-    axis_plane = np.empty_like(P)
+    w = np.clip((mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 0.0, 1.0)
+    axis_plane = np.zeros_like(P)                              # needed where w > 0
     for axis in range(3):
         rest = [i for i in range(3) if i != axis]
-        on = k == axis
+        on = (k == axis) & (w > 0.0)
+        if not on.any():
+            continue
         axis_plane[on, axis] = sv[on, axis]
         axis_plane[np.ix_(on, rest)] = nearest_on_ellipsoid(sv[np.ix_(on, rest)], a[rest])
-    points = r1[:, None] + _FAN_NODES[None, :, None] * chord[:, None]
-    weights = np.polynomial.legendre.leggauss(FAN_NODES)[1]
-    blades = (_unit(nearest_on_ellipsoid(points, a) - points) * weights[None, :, None]).sum(axis=1)
-    fan = nearest_on_ellipsoid(0.5 * (r1 + r2) + _unit(blades), a)
-    w = np.clip((mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 0.0, 1.0)[:, None]
-    c1 = np.where(w >= 1.0, axis_plane, nearest_on_ellipsoid(w * axis_plane + (1 - w) * fan, a))
-    c1 = np.where(w <= 0.0, fan, c1)
+    c1 = axis_plane                                            # w = 1: the axis plane alone
+    fanned = np.flatnonzero(w < 1.0)
+    if len(fanned):                                            # the fan (each point's own: a subset is exact)
+        r1f, chord_f = r1[fanned], chord[fanned]
+        points = r1f[:, None] + _FAN_NODES[None, :, None] * chord_f[:, None]
+        blades = (_unit(nearest_on_ellipsoid(points, a) - points) * _FAN_WEIGHTS[None, :, None]).sum(axis=1)
+        fan = nearest_on_ellipsoid(0.5 * (r1f + r2[fanned]) + _unit(blades), a)
+        wf = w[fanned, None]
+        blend = wf[:, 0] > 0.0
+        fan[blend] = nearest_on_ellipsoid(wf[blend] * axis_plane[fanned[blend]] + (1 - wf[blend]) * fan[blend], a)
+        c1[fanned] = fan
     if quadrant is not None:
         axis, sign = quadrant
         c1[:, axis] = np.where(np.sign(c1[:, axis]) != sign, -c1[:, axis], c1[:, axis])
@@ -332,10 +368,11 @@ def _plane_point(P, S, a, quadrant):
 
 
 def _arc_length(A1, A2, start, span):
-    """Length of the ellipse (A1 cos τ, A2 sin τ) from τ = start over ``span`` [rad] (either sign)."""
-    tau = start[:, None] + 0.5 * span[:, None] * (1 + _GL_NODES[None])
-    speed = np.hypot(A1[:, None] * np.sin(tau), A2[:, None] * np.cos(tau))
-    return 0.5 * np.abs(span) * (speed * _GL_WEIGHTS).sum(axis=1)
+    """Length of the ellipse (A1 cos τ, A2 sin τ) from τ = start over ``span`` [rad] (either sign): with the
+    speed A2 √(1 − m sin² τ), m = 1 − (A1/A2)² (m < 0 where A1 > A2), it is A2 |E(start + span | m) − E(start | m)|,
+    E the incomplete elliptic integral of the second kind (:func:`scipy.special.ellipeinc`)."""
+    m = 1.0 - (A1 / A2) ** 2
+    return A2 * np.abs(ellipeinc(start + span, m) - ellipeinc(start, m))
 
 
 class _Section:
@@ -392,9 +429,9 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
         f = np.flatnonzero(active)
         p, s_ = P[f], S[f]
         c1 = _plane_point(p, s_, a, quadrant)
-        normal = _unit(np.cross(s_ - p, c1 - p))
+        normal = _unit(_cross(s_ - p, c1 - p))
         e1 = _unit(c1 - p - ((c1 - p) * normal).sum(axis=1, keepdims=True) * normal)
-        e2 = np.cross(normal, e1)
+        e2 = _cross(normal, e1)
         section = _Section(c1, np.stack([e1, e2], axis=2), a)
         point = section.point
         (u1, v1), (u2, v2) = section.coords(p), section.coords(s_)
@@ -403,15 +440,13 @@ def wrap_ellipsoid(P: np.ndarray, S: np.ndarray, dimensions, quadrant: tuple[int
             # the tangent points from P and S: where their polar lines cut the ellipse
             b1 = np.arctan2(v1, u1) + sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u1, v1)))
             b2 = np.arctan2(v2, u2) - sense * np.arccos(np.minimum(1.0, 1.0 / np.hypot(u2, v2)))
-            span = sense * np.mod(sense * (b2 - b1), 2 * np.pi)
-            arc = _arc_length(section.A1, section.A2, b1, span)
-            near = np.linalg.norm(point(b1) - c1, axis=1) + np.linalg.norm(point(b2) - c1, axis=1)
-            options.append((b1, b2, arc, near))
-        (b1p, b2p, arcp, nearp), (b1m, b2m, arcm, nearm) = options
+            near = _norm(point(b1) - c1) + _norm(point(b2) - c1)
+            options.append((b1, b2, near))
+        (b1p, b2p, nearp), (b1m, b2m, nearm) = options
         plus = nearp <= nearm
-        t1[f] = point(np.where(plus, b1p, b1m))
-        t2[f] = point(np.where(plus, b2p, b2m))
-        surface[f] = np.where(plus, arcp, arcm)
+        b1, b2, sense = np.where(plus, b1p, b1m), np.where(plus, b2p, b2m), np.where(plus, 1.0, -1.0)
+        t1[f], t2[f] = point(b1), point(b2)
+        surface[f] = _arc_length(section.A1, section.A2, b1, sense * np.mod(sense * (b2 - b1), 2 * np.pi))
     return _segment(P, S, active, t1, t2, surface)
 
 
@@ -622,11 +657,11 @@ def ellipsoid_arc(P: np.ndarray, segment: WrappedSegment, dimensions, samples: i
     P = np.atleast_2d(np.asarray(P, float))
     a = np.asarray(dimensions, float)
     out = _straight(segment, samples)
-    on = segment.active & (np.linalg.norm(segment.t2 - segment.t1, axis=1) > 0)
+    on = segment.active & (_norm(segment.t2 - segment.t1) > 0)
     if on.any():
         p, t1, t2 = P[on], segment.t1[on], segment.t2[on]
         e1 = _unit(t1 - p)
-        e2 = _unit(np.cross(np.cross(e1, t2 - p), e1))
+        e2 = _unit(_cross(_cross(e1, t2 - p), e1))
         section = _Section(t1, np.stack([e1, e2], axis=2), a)
         (u1, v1), (u2, v2) = section.coords(t1), section.coords(t2)
         tau1, tau2 = np.arctan2(v1, u1), np.arctan2(v2, u2)
