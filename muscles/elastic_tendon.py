@@ -323,6 +323,37 @@ def _moving_residual_of_columns(L, ml, ml_rate, a, *columns):
     return _residual_of_columns(L, ml, a * fv, *columns[:len(_RESIDUAL_COLUMNS)])
 
 
+def stepped_equilibrium(muscles: Thelen2003Arrays, mtu_length, previous_fiber_length, step, activation, *,
+                        check: bool = True) -> FiberEquilibrium:
+    """The fiber lengths [m] one implicit (backward Euler) step of ``step`` [s] after ``previous_fiber_length`` [m]:
+    Eq. (1) with the force–velocity multiplier of the fiber velocity over the step,
+
+        (a f_L(L/L0) f_V(ṽ, a) + f_PE(L/L0)) cos α = f_T(ε),    ṽ = (L − L_prev)/(step·Ldot0),
+
+    which is ``(L − L_prev)/step = dL/dt(L, l_MT, a)`` of :func:`fiber_velocity` (Thelen's f_V is invertible, so
+    solving Eq. (1) for L with this f_V is the fiber equation of a forward simulation stepped by backward Euler at
+    the end-of-step MTU length and activation). ``mtu_length`` l_MT [m], ``previous_fiber_length`` L_prev [m] and
+    ``activation`` a [-] (clamped to [minimum_activation, 1], as :func:`fiber_velocity` clamps it) broadcast
+    ``(..., n_muscles)``; ``step`` > 0 [s] is a scalar or broadcasts too. f_V rises with L (it rises with ṽ, clipped
+    at 0), so the residual is >= 0 at the slack-tendon length and the bracket of :func:`static_equilibrium`
+    holds."""
+    if check:
+        positive("stepped_equilibrium", "step", step, "[s]")
+    ml, L_prev, a = _states("stepped_equilibrium", muscles, check, mtu_length=mtu_length,
+                            fiber_length=previous_fiber_length, activation=activation)
+    a = np.clip(a, muscles.minimum_activation, 1.0)
+    rate_scale = 1.0 / np.asarray(step, dtype=float)
+    return _equilibrium(muscles, _stepped_residual_of_columns, (ml, L_prev, rate_scale, a), _MOVING_COLUMNS)
+
+
+def _stepped_residual_of_columns(L, ml, L_prev, rate_scale, a, *columns):
+    """:func:`_residual_of_columns` with f_V of the velocity (L − L_prev)·rate_scale (``columns``: _MOVING_COLUMNS;
+    rate_scale = 1/step [1/s])."""
+    Ldot0, Af, Flen, threshold = columns[len(_RESIDUAL_COLUMNS):]
+    fv = force_velocity((L - L_prev) * rate_scale / Ldot0, a, Af, Flen, threshold)
+    return _residual_of_columns(L, ml, a * fv, *columns[:len(_RESIDUAL_COLUMNS)])
+
+
 SHARED_VELOCITY_ITERATIONS = 60
 """Fixed-point iterations of :func:`_shared_force_velocity`: its f_V stops changing (1 ulp) within 40 on arm26 and
 the test muscles, fibers ±10 % off equilibrium and MTU rates up to 0.5 m/s; the last change is checked."""

@@ -31,24 +31,34 @@ first frame is bounded from ``options.initial_activation`` one frame step before
 [a_min, a_max] without one. The bounds stay boxes: the QP stays convex. After the loop the excitations
 that carry each frame's activations to the next are computed at once
 (inverse activation dynamics: :attr:`MuscleIDResult.excitation`).
+
+Elastic tendons (``options.tendon = "elastic"``, a ``thelen2003`` set, the thesis's semantics, no fatigue): the
+fibers of each frame are in equilibrium with their tendons at the frame's activations, so χ and g_PE depend on the
+activations; each frame iterates its QP and the fibers' equilibrium to a fixed point
+(:mod:`pipeline.analyses.elastic_tendon_frames`), and the result carries OpenSim's MuscleAnalysis quantities
+(:attr:`MuscleIDResult.tendons`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
 
+from muscles import elastic_tendon
 from muscles import fatigue as fat
 from muscles.hill import muscle_arrays
 from pipeline import progress
+from pipeline.analyses.elastic_tendon_frames import ElasticTendonFrames, solve_frame
 from pipeline.blas_threads import with_limited_blas_threads
+from pipeline.errors import InputError
 from pipeline.multibody.constraints import ConstraintSet
 from pipeline.multibody.kinematics import KinematicsResult
 from pipeline.multibody.loads import Loads
 from pipeline.musculoskeletal.activation_dynamics import ActivationDynamics, muscle_set_dynamics
 from pipeline.musculoskeletal.fibers import (
+    TENDONS,
     FiberState,
     contractile_directions,
     fiber_state,
@@ -88,6 +98,9 @@ class MuscleIDOptions:
             (within [a_min, a_max]).
         record_problems: keep every frame's QP and its solution in the result (``problems``,
             ``solutions``), to check or re-solve them (tests, benchmarks); off by default.
+        tendon: one of :data:`pipeline.musculoskeletal.fibers.TENDONS`: "rigid" (default), or "elastic"
+            (Thelen2003's elastic tendons: a ``thelen2003`` muscle set, ``semantics`` "thesis", ``physiological``,
+            no ``fatigue``; :mod:`pipeline.analyses.elastic_tendon_frames`).
     """
 
     cost: str = "activation2"
@@ -104,6 +117,7 @@ class MuscleIDOptions:
     tau_fall: float | None = None
     initial_activation: float | None = None
     record_problems: bool = False
+    tendon: str = "rigid"
 
 
 class FrameFailure(NamedTuple):
@@ -137,6 +151,11 @@ class MuscleIDResult:
         problems, solutions: with ``options.record_problems``, the
             :class:`pipeline.optimization.static_optimization.FrameProblem` of every frame the loop
             solved (an infeasible last one included) and its ``FrameSolution``; empty otherwise.
+        tendons: with elastic tendons, the :class:`muscles.elastic_tendon.MuscleAnalysis` quantities of the solved
+            frames (fiber and tendon lengths, tendon strain, velocities, active and passive fiber forces, tendon
+            force); None with rigid tendons.
+        tendon_iterations: with elastic tendons, (n,) the QP ↔ equilibrium iterations of each frame (0 where not
+            solved; ``iterations`` sums the QP iterations over them); None with rigid tendons.
     """
 
     time: np.ndarray
@@ -158,6 +177,8 @@ class MuscleIDResult:
     excitation: np.ndarray | None = None
     problems: tuple[FrameProblem, ...] = ()
     solutions: tuple[FrameSolution, ...] = ()
+    tendons: elastic_tendon.MuscleAnalysis | None = None
+    tendon_iterations: np.ndarray | None = None
 
     @property
     def solver_failed(self) -> bool:
@@ -192,8 +213,11 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
     params = paths.muscle_set.parameters if paths is not None else []
     n_m = len(params)
     arrays = muscle_arrays(params)
+    elastic = None
     if n_m:
         pk = path_kinematics or paths.kinematics(kin.q, kin.qd)
+        elastic = _elastic_tendon_frames(options, paths, kin.time, pk)
+    if n_m and elastic is None:
         fibers = fiber_state(pk.length, pk.rate, pk.gradient, arrays, options.physiological,
                              thelen=paths.muscle_set.thelen2003_arrays(), semantics=options.semantics)
         g_pe = passive_generalized_force(fibers)
@@ -212,7 +236,11 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
     state = fat.fresh_state(fib) if n_m else None
     fatigable = options.fatigue and n_m and bool(np.any(fib.fatigable))
     fresh = np.ones(n_m)
-    if not fatigable:   # RC = 1 throughout: χ and F̂_CE of every frame at once (Eq. 3.36)
+    if elastic is not None:     # χ and g_PE follow the fibers' equilibrium, frame by frame
+        fiber_frames = {name: np.full((n_f, n_m), np.nan) for name in ("length", "velocity", "fhat_ce", "f_pe",
+                                                                        "pennation")}
+        tendon_iterations = np.zeros(n_f, dtype=int)
+    elif not fatigable:   # RC = 1 throughout: χ and F̂_CE of every frame at once (Eq. 3.36)
         chi_frames = np.swapaxes(fibers.direction, 1, 2) * fibers.fhat_ce[:, None, :]
     steps = fatigue_steps(kin.time) if fatigable else None
     dynamics = muscle_set_dynamics(paths.muscle_set, options.tau_rise, options.tau_fall) if n_m else None
@@ -236,17 +264,27 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
     n_solved = 0
     problems, solutions = [], []
     rc = fresh
+    a_prev, L_prev = np.clip(a_min, lo, hi), None
     with progress.progress(n_f, "static optimisation") as bar:
         for f in range(n_f):
-            if fatigable:
-                rc = fat.residual_capacity(state, check=False)
-                chi = contractile_directions(fibers, f, rc)
+            if elastic is not None:
+                def load(chi, g, fhat, f=f, lo=lo, hi=hi):
+                    opt.update(Phi_q_T[f], chi, b[f] + g, fhat_ce=fhat, pcsa=arrays.pcsa,
+                               a_min=lo if rate_bounded else None, a_max=hi if rate_bounded else None,
+                               condensation=condensations[f])
+                frame = solve_frame(opt, load, elastic, f, np.clip(a_prev, lo, hi), L_prev, (lo, hi))
+                sol, tendon_iterations[f] = frame.solution, frame.iterations
+                sol = replace(sol, iterations=frame.qp_iterations)
             else:
-                chi = chi_frames[f]
-            opt.update(Phi_q_T[f], chi, b[f], fhat_ce=fibers.fhat_ce[f] * rc, pcsa=arrays.pcsa,
-                       a_min=lo if rate_bounded else None, a_max=hi if rate_bounded else None,
-                       condensation=condensations[f])
-            sol = opt.solve()
+                if fatigable:
+                    rc = fat.residual_capacity(state, check=False)
+                    chi = contractile_directions(fibers, f, rc)
+                else:
+                    chi = chi_frames[f]
+                opt.update(Phi_q_T[f], chi, b[f], fhat_ce=fibers.fhat_ce[f] * rc, pcsa=arrays.pcsa,
+                           a_min=lo if rate_bounded else None, a_max=hi if rate_bounded else None,
+                           condensation=condensations[f])
+                sol = opt.solve()
             if options.record_problems:
                 problems.append(opt.frame_problem())
                 solutions.append(sol)
@@ -262,6 +300,10 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
                 break
             act[f], lam[f], reserve[f], rc_all[f] = sol.a, sol.lam, sol.reserve, rc
             a_lower[f], a_upper[f] = lo, hi
+            if elastic is not None:
+                for name, values in fiber_frames.items():
+                    values[f] = getattr(frame.fibers, name)
+                a_prev, L_prev = sol.a, frame.fibers.length
             if n_m:
                 compartments[0, f], compartments[1, f], compartments[2, f] = state.MA, state.MR, state.MF
             n_solved = f + 1
@@ -272,13 +314,45 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
                 lo, hi = _rate_bounds(dynamics, sol.a, frame_steps[f], a_min, a_max)
             bar.update(1)
     MA, MR, MF = compartments.sum(axis=-1)      # NaN stays NaN after a failure
+    tendons = None
+    if elastic is not None:
+        fibers = _elastic_fiber_state(fiber_frames, pk)
+        tendons = elastic_tendon.muscle_analysis(elastic.thelen, fibers.length[:n_solved], pk.length[:n_solved],
+                                                 pk.rate[:n_solved], np.clip(act[:n_solved], a_min, a_max))
     excitation = None
     if dynamics is not None:
         excitation = nan.copy()
         excitation[:n_solved] = dynamics.excitations(kin.time[:n_solved], np.clip(act[:n_solved], a_min, a_max))
     return MuscleIDResult(kin.time, n_solved, act, rc_all, MA, MR, MF, fibers, lam, reserve, status,
                           failure, iterations, tuple(options.bounded), a_lower, a_upper, excitation,
-                          tuple(problems), tuple(solutions))
+                          tuple(problems), tuple(solutions), tendons,
+                          tendon_iterations if elastic is not None else None)
+
+
+def _elastic_tendon_frames(options: MuscleIDOptions, paths: MusclePaths, time: np.ndarray,
+                           pk: PathKinematics) -> ElasticTendonFrames | None:
+    """The frames' musculotendon kinematics for elastic tendons (None with rigid ones); refuses what elastic tendons
+    do not support, naming ``tendon``."""
+    if options.tendon not in TENDONS:
+        raise InputError(f"tendon {options.tendon!r} is not one of {TENDONS}", item="tendon")
+    if options.tendon == "rigid":
+        return None
+    if paths.muscle_set.model != "thelen2003":
+        raise InputError(f"elastic tendons are Thelen2003's: the muscle set's model is {paths.muscle_set.model!r}",
+                         item="tendon", fix='use a "thelen2003" muscle set')
+    if options.fatigue or not options.physiological or options.semantics != "thesis":
+        raise InputError("elastic tendons are solved with the thesis's semantics, the muscles' physiology and no "
+                         "fatigue", item="tendon", fix="or use rigid tendons")
+    return ElasticTendonFrames(paths.muscle_set.thelen2003_arrays(), np.asarray(time, dtype=float), pk.length,
+                               pk.rate, pk.gradient)
+
+
+def _elastic_fiber_state(frames: dict[str, np.ndarray], pk: PathKinematics) -> FiberState:
+    """The :class:`FiberState` of fibers in equilibrium with elastic tendons (``frames``: name → (n_frames,
+    n_muscles), NaN where not solved): directions −∂Lp/∂q·cos α, transmission cos α."""
+    cos = np.cos(frames["pennation"])
+    return FiberState(frames["length"], frames["velocity"], frames["fhat_ce"], frames["f_pe"],
+                      -pk.gradient * cos[..., None], pk.length, frames["pennation"], cos)
 
 
 def _rate_bounds(dynamics: ActivationDynamics, a_prev: np.ndarray, dt: float, a_min: np.ndarray,

@@ -93,6 +93,8 @@ class ForwardSetup:
     """False: F̂_CE = F0 and F_PE = 0 (the study's ``physiological``, or the inverse study's in a round trip)."""
     round_trip: RoundTrip | None = None
     """What a round trip (``[inverse]``) adds; None otherwise."""
+    tendon: str = "rigid"
+    """The tendons, "rigid" or "elastic" (the study's ``tendon``, or the inverse study's in a round trip)."""
 
 
 @dataclass(frozen=True)
@@ -212,7 +214,7 @@ def build(study: ForwardSettings) -> ForwardSetup:
 
     loads = Loads(gravity=study.gravity, point_loads=point_loads(study, model))
     return ForwardSetup(model, ConstraintSet(model, []), muscle_set, paths, times, source, fatigue, q0, qd0, loads,
-                        capsule_shapes(study.scene.capsule), study.physiological)
+                        capsule_shapes(study.scene.capsule), study.physiological, tendon=study.tendon)
 
 
 def _results_table(study: ForwardSettings, name: str) -> Table:
@@ -241,6 +243,10 @@ def _spline(t: np.ndarray, values: np.ndarray):
     return lambda time, q=None, qd=None: float(spline(np.clip(time, t[0], t[-1])))
 
 
+ROUND_TRIP_MODELS = (("thesis", "thesis", "rigid"), ("thelen2003", "thesis", "elastic"))
+"""(muscle model, semantics, tendon) of the inverse studies a round trip follows: those a forward run simulates."""
+
+
 def build_round_trip(study: ForwardSettings) -> ForwardSetup:
     """A round trip's set-up (``[inverse]``): the inverse study's model, muscles, loads and prescribed base (built
     and checked by :func:`pipeline.studies.inverse.build`), its kinematics' state at the first frame, and the
@@ -256,10 +262,13 @@ def build_round_trip(study: ForwardSettings) -> ForwardSetup:
     if setup.muscle_set is None:
         raise study.error("inverse.study", f"{spec.study.name} has no muscles",
                           fix="name an inverse study with muscles")
-    if setup.muscle_set.model != "thesis" or inverse_study.optimization.semantics != "thesis":
-        raise study.error("inverse.study", f"{spec.study.name} uses the '{setup.muscle_set.model}' muscle model with "
-                          f"the '{inverse_study.optimization.semantics}' semantics; forward studies have the thesis's",
-                          fix='name an inverse study of a muscle set with model = "thesis" and semantics = "thesis"')
+    followed = (setup.muscle_set.model, inverse_study.optimization.semantics, inverse_study.tendon)
+    if followed not in ROUND_TRIP_MODELS:
+        raise study.error("inverse.study", f"{spec.study.name} uses the '{followed[0]}' muscle model with the "
+                          f"'{followed[1]}' semantics and {followed[2]} tendons; round trips follow the thesis's model "
+                          "with rigid tendons or Thelen2003's with elastic ones, in the thesis's semantics",
+                          fix='name an inverse study of a muscle set with model = "thesis" and semantics = "thesis", '
+                              'or a thelen2003 set with tendon = "elastic"')
     kin = solve_kinematics(setup.cs, setup.motion)
     names = setup.muscle_set.names
     muscles = _results_table(study, "muscles.csv")
@@ -316,7 +325,7 @@ def build_round_trip(study: ForwardSettings) -> ForwardSetup:
     round_trip = RoundTrip(spec.study, spec.use, motion, torques, reactions, angles, inverse_study.fatigue.enabled)
     return ForwardSetup(model, cs, setup.muscle_set, setup.paths, times, source, fatigue, kin.q[first],
                         kin.qd[first], loads, capsule_shapes(study.scene.capsule),
-                        inverse_study.optimization.physiological, round_trip)
+                        inverse_study.optimization.physiological, round_trip, tendon=inverse_study.tendon)
 
 
 def solve(study: ForwardSettings, setup: ForwardSetup) -> MuscleForwardResult:
@@ -330,7 +339,7 @@ def solve(study: ForwardSettings, setup: ForwardSetup) -> MuscleForwardResult:
         res = muscle_forward_dynamics(setup.cs, setup.paths, setup.activation, setup.q0, setup.qd0, setup.times,
                                       loads=setup.loads, fatigue=setup.fatigue,
                                       physiological=setup.physiological, settings=study.integrator,
-                                      tendon=study.tendon, **driven)
+                                      tendon=setup.tendon, **driven)
     except RuntimeError as exc:
         raise SolverFailure(f"{study.file}: integrator: {exc} (check the activations and the initial state, "
                             "or change [integrator] method, rtol or atol)") from None
@@ -438,7 +447,7 @@ def run(study: ForwardSettings, out: Path) -> dict:
         "activation_kind": kind,
         "interpolation": interpolation,
         "physiological": setup.physiological,
-        "tendon": study.tendon,
+        "tendon": setup.tendon,
         "fatigue": fatigued,
         "ceiling": ceiling,
         "integrator": study.integrator.method,

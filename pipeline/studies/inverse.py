@@ -344,6 +344,31 @@ def _check_activation_dynamics(study: InverseSettings, muscle_set: MuscleSet | N
                                       "tables)")
 
 
+def _check_elastic_tendons(study: InverseSettings, muscle_set: MuscleSet | None) -> None:
+    """``tendon = "elastic"`` needs a thelen2003 muscle set, the thesis's semantics, the muscles' physiology and no
+    fatigue (:mod:`pipeline.analyses.elastic_tendon_frames`): refuse what does not fit, naming the key."""
+    if study.tendon != "elastic":
+        return
+    if muscle_set is None:
+        raise study.error("tendon", "elastic tendons need muscles", fix="add muscles = …, or remove tendon")
+    if muscle_set.model != "thelen2003":
+        raise study.error("tendon", f"elastic tendons are Thelen2003's; {Path(study.muscles).name}'s model is "
+                          f"'{muscle_set.model}'",
+                          fix='use a muscle set with model = "thelen2003", or tendon = "rigid"')
+    opt = study.optimization
+    if opt.semantics == "opensim":
+        raise study.error("optimization.semantics", "OpenSim's StaticOptimization keeps every tendon rigid "
+                          "(calcInextensibleTendonActiveFiberForce), so it has no elastic tendons",
+                          fix='use semantics = "thesis" with tendon = "elastic", or tendon = "rigid"')
+    if not opt.physiological:
+        raise study.error("optimization.physiological", "false is not available with elastic tendons (the tendon "
+                          "balances the fiber's force-length-velocity curves)",
+                          fix='set physiological = true, or tendon = "rigid"')
+    if study.fatigue.enabled:
+        raise study.error("fatigue.enabled", "is not available with elastic tendons",
+                          fix='set [fatigue] enabled = false, or tendon = "rigid"')
+
+
 def build(study: InverseSettings) -> InverseSetup:
     """Model, constraints, motion, loads, paths and options of an inverse study (validated).
 
@@ -364,6 +389,7 @@ def build(study: InverseSettings) -> InverseSetup:
     ground_reactions = reactions(times)
     loads = Loads(gravity=study.gravity, point_loads=point_loads(study, model), ground_reactions=ground_reactions)
     _check_activation_dynamics(study, muscle_set)
+    _check_elastic_tendons(study, muscle_set)
     opt, fatigue = study.optimization, study.fatigue
     bounded = tuple(j for j, d in study.drivers.items() if d.bounded) if muscle_set else ()
     options = MuscleIDOptions(
@@ -371,7 +397,7 @@ def build(study: InverseSettings) -> InverseSetup:
         semantics=opt.semantics, mode="reserves" if opt.reserves else "strict",
         fatigue=fatigue.enabled, ceiling=fatigue.ceiling, rest_recovery=fatigue.rest_recovery,
         rate_bounds=opt.activation_dynamics, tau_rise=opt.tau_rise, tau_fall=opt.tau_fall,
-        initial_activation=opt.initial_activation)
+        initial_activation=opt.initial_activation, tendon=study.tendon)
     return InverseSetup(model, cs, motion, loads, muscle_set, paths, options, skipped,
                         _muscle_groups(study, muscle_set), pose_coordinates)
 
@@ -513,6 +539,16 @@ def _unreachable_frames(result: MuscleIDResult) -> int:
     return int(np.count_nonzero(np.any((u < -1e-6) | (u > 1 + 1e-6), axis=1)))
 
 
+def _tendon_iteration_summary(result: MuscleIDResult) -> dict:
+    """With elastic tendons, the QP ↔ equilibrium iterations of the solved frames (median and largest); {}
+    otherwise."""
+    if result.tendon_iterations is None:
+        return {}
+    its = result.tendon_iterations[:result.n_solved]
+    return {"tendon_iterations_median": float(np.median(its)) if its.size else 0.0,
+            "tendon_iterations_max": int(its.max(initial=0))}
+
+
 def run_status(result: MuscleIDResult) -> str:
     """How the run ended: a key of :data:`RUN_STATUSES`."""
     if result.failure is None:
@@ -566,6 +602,7 @@ def write_results(study: InverseSettings, solved: InverseRun, out: Path, started
         "epsilon_Nm": options.epsilon,
         "physiological": options.physiological,
         "semantics": options.semantics,
+        "tendon": options.tendon,
         "muscle_model": setup.muscle_set.model if setup.muscle_set else None,
         "inverse_dynamics_only": setup.muscle_set is None,
         "fatigue": options.fatigue,
@@ -589,6 +626,7 @@ def write_results(study: InverseSettings, solved: InverseRun, out: Path, started
         "full_activation_time_s": full_activation_times(res, setup.muscle_set),
         "max_reserve_Nm": float(np.nanmax(res.reserve[:n])) if res.reserve.size and n else 0.0,
         "qp_iterations_mean": float(np.mean(res.iterations[:n])) if n else 0.0,
+        **_tendon_iteration_summary(res),
         "solve_time_s": solve_time,
         "wall_time_s": clock.perf_counter() - started,
     }

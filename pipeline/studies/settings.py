@@ -253,6 +253,10 @@ class InverseSettings(StudySettings):
     urdf: Path = key("the limb, relative to the study file")
     muscles: Path | None = key("the muscle set; none: inverse dynamics (every driver takes its joint's generalized "
                                "force; `bounded` has no muscles to hold it and is ignored)", None)
+    tendon: str = key('"rigid": the muscle set\'s rigid tendons; "elastic": Thelen2003\'s elastic tendons, each '
+                      "frame's fibers in equilibrium with their tendons at the frame's activations, the QP and the "
+                      "equilibrium iterated to a fixed point (a thelen2003 muscle set, semantics = \"thesis\", "
+                      "physiological, no fatigue; docs/elastic_static_optimization.md)", "rigid", choices=TENDONS)
     gravity: Vector3 = key("gravity, in ground", (0.0, 0.0, -9.81), unit="m/s²")
     time: TimeSettings = key("the frames")
     motion: MotionSettings | None = key("a measured motion", None)

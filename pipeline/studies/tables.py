@@ -35,7 +35,8 @@ MUSCLE_QUANTITIES = {
                         "before); outside [0, 1] where no physiological excitation reaches the next activation"),
     "force": ("N", "total fiber force F = F_PE + F_CE (Eq. 2.4)"),
     "fhat_ce": ("N", "fresh available contractile force Fhat_CE (thesis: F_L F_V / F0, Eq. 2.7; thelen2003: "
-                     "F0 f_L f_V at full activation), along the fiber"),
+                     "F0 f_L f_V at full activation; with elastic tendons f_V at the muscle's activation), "
+                     "along the fiber"),
     "f_ce": ("N", "contractile force F_CE = a RC Fhat_CE (Eq. 2.13)"),
     "f_pe": ("N", "passive force F_PE (thesis Eq. 2.11; thelen2003: F0 f_PE; 0 in OpenSim's semantics)"),
     "MA": ("-", "active motor units, fraction of the muscle"),
