@@ -336,7 +336,8 @@ def stepped_equilibrium(muscles: Thelen2003Arrays, mtu_length, previous_fiber_le
     ``activation`` a [-] (clamped to [minimum_activation, 1], as :func:`fiber_velocity` clamps it) broadcast
     ``(..., n_muscles)``; ``step`` > 0 [s] is a scalar or broadcasts too. f_V rises with L (it rises with ṽ, clipped
     at 0), so the residual is >= 0 at the slack-tendon length and the bracket of :func:`static_equilibrium`
-    holds."""
+    holds. The equivalence with backward Euler needs f_V > 0: a fiber that would shorten faster than its maximum
+    speed ((0.25 + 0.75 a)·Ldot0) over the step has f_V = 0, where the force–velocity curve has no inverse."""
     if check:
         positive("stepped_equilibrium", "step", step, "[s]")
     ml, L_prev, a = _states("stepped_equilibrium", muscles, check, mtu_length=mtu_length,
