@@ -53,10 +53,17 @@ def with_tendon_strain(muscle_set, strain: float):
 
 
 def study_file(folder, name: str, text: str):
-    """A study file ``name`` in ``folder`` (paths in ``text`` absolute)."""
+    """A study file ``name`` in ``folder`` (paths in ``text`` absolute or relative to ``folder``)."""
     path = folder / name
     path.write_text(textwrap.dedent(text), encoding="utf-8")
     return path
+
+
+def elastic_study(folder, name: str, analysis: str, urdf, muscles, tables: str):
+    """:func:`study_file` of an arm26 ``analysis`` study with elastic tendons: its limb, muscles, gravity and
+    ``tables``."""
+    head = f'analysis = "{analysis}"\nurdf = "{urdf}"\nmuscles = "{muscles}"\ngravity = {GRAVITY}\ntendon = "elastic"\n'
+    return study_file(folder, name, head + textwrap.dedent(tables))
 
 
 # --------------------------------------------------------------------------- the fiber equation
@@ -82,6 +89,17 @@ def test_a_stepped_equilibrium_balances_the_tendon_to_1e_9_newtons(arm26):
         L = elastic_tendon.stepped_equilibrium(th, ml, previous, 0.01, a).fiber_length
         fv = force_velocity((L - previous) / 0.01 / th.Ldot0, a, th.Af, th.Flen, th.fv_linear_extrap_threshold)
         assert np.max(np.abs(elastic_tendon.equilibrium_residual(th, L, ml, a, fv))) < 1e-9
+
+
+def test_the_newton_root_from_a_nearby_guess_is_the_bracketed_root(arm26):
+    _, th = arm26
+    rest = th.L0 * np.cos(th.pennation) + th.tendon_length
+    previous = elastic_tendon.static_equilibrium(th, rest, 0.2).fiber_length
+    for a in (0.01, 0.2, 1.0):
+        ml = rest + 0.002
+        bracketed = elastic_tendon.stepped_equilibrium(th, ml, previous, 0.01, a).fiber_length
+        newton = frames._newton_fibers(th, ml, previous, 0.01, np.full(6, a), previous)
+        assert np.max(np.abs(newton - bracketed)) < 1e-12       # [m]
 
 
 # --------------------------------------------------------------------------- arm26 on forward_elastic.toml's motion
@@ -148,12 +166,8 @@ def test_a_frame_that_does_not_settle_is_a_solver_failure(arm26_runs, monkeypatc
 
 def test_a_stiff_tendon_gives_the_rigid_tendon_activations_in_proportion_to_its_strain(tmp_path, arm26):
     muscle_set, _ = arm26
-    study = load_study(study_file(tmp_path, "hold.toml", f"""
-        analysis = "inverse"
-        urdf = "{ARM / 'arm26_shoulder_welded.urdf'}"
-        muscles = "{ARM / 'muscles.toml'}"
-        gravity = {GRAVITY}
-        tendon = "elastic"
+    study = load_study(elastic_study(tmp_path, "hold.toml", "inverse", ARM / "arm26_shoulder_welded.urdf",
+                                     ARM / "muscles.toml", """
         [time]
         start = 0.0
         end = 0.02
@@ -188,12 +202,7 @@ def elbow(tmp_path_factory):
     (folder / "bicshort.toml").write_text(muscle_set_toml(load_muscle_set(ARM / "muscles.toml").subset(["BICshort"])),
                                           encoding="utf-8")
     urdf = ARM / "arm26_shoulder_welded.urdf"
-    study = load_study(study_file(folder, "forward.toml", f"""
-        analysis = "forward"
-        urdf = "{urdf}"
-        muscles = "bicshort.toml"
-        gravity = {GRAVITY}
-        tendon = "elastic"
+    study = load_study(elastic_study(folder, "forward.toml", "forward", urdf, "bicshort.toml", """
         [time]
         start = 0.0
         end = 0.5
@@ -203,7 +212,7 @@ def elbow(tmp_path_factory):
         kind = "excitation"
         initial = 0.12
         [initial]
-        angles_deg = {{ r_elbow_flex = 90.0 }}
+        angles_deg = { r_elbow_flex = 90.0 }
         [integrator]
         method = "LSODA"
         rtol = 1e-7
@@ -212,12 +221,7 @@ def elbow(tmp_path_factory):
     res = forward.solve(study, forward.build(study))
     write_csv(folder / "motion.csv", Table({"time": res.time, "r_elbow_flex": res.angles["r_elbow_flex"]},
                                            {"time": "s", "r_elbow_flex": "rad"}, {"time": "time", "r_elbow_flex": "q"}))
-    study_file(folder, "inverse.toml", f"""
-        analysis = "inverse"
-        urdf = "{urdf}"
-        muscles = "bicshort.toml"
-        gravity = {GRAVITY}
-        tendon = "elastic"
+    elastic_study(folder, "inverse.toml", "inverse", urdf, "bicshort.toml", """
         [time]
         start = 0.0
         end = 0.5

@@ -39,7 +39,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from muscles import elastic_tendon
-from muscles.thelen2003 import Thelen2003Arrays
+from muscles.thelen2003 import Thelen2003Arrays, force_velocity, minimum_fiber_length
 from pipeline.optimization.proxsuite_solver import StaticOptimizer
 from pipeline.optimization.solution import FrameSolution
 
@@ -88,27 +88,69 @@ class ElasticTendonFrames:
     mtu_rate: np.ndarray
     gradient: np.ndarray
 
-    def fibers(self, frame: int, activation: np.ndarray, previous: np.ndarray | None) -> FrameFibers:
+    def fibers(self, frame: int, activation: np.ndarray, previous: np.ndarray | None,
+               guess: np.ndarray | None = None) -> FrameFibers:
         """The fibers at ``frame`` in equilibrium with their tendons at ``activation`` [-] (clamped to
         [minimum_activation, 1]): the first frame's (``previous`` None) OpenSim's initial equilibrium, a later
-        frame's a backward-Euler step from the ``previous`` frame's fiber lengths [m] (module docstring)."""
+        frame's a backward-Euler step from the ``previous`` frame's fiber lengths [m] (module docstring).
+
+        ``guess``: fiber lengths [m] near the root (the previous iterate's, or the previous frame's), from which a
+        later frame's root is first sought by Newton's method (:func:`_newton_fibers`); where that does not
+        converge inside the bracket, the bracketing root finder of :func:`muscles.elastic_tendon.stepped_equilibrium`
+        decides."""
         th = self.thelen
         a = np.clip(activation, th.minimum_activation, 1.0)
         ml = self.mtu_length[frame]
         if previous is None:
             eq = elastic_tendon.initial_equilibrium(th, ml, self.mtu_rate[frame], a, check=False)
-            v = elastic_tendon.fiber_velocity(th, eq.fiber_length, ml, a, check=False)
+            L, at_minimum = eq.fiber_length, eq.at_minimum
+            v = elastic_tendon.fiber_velocity(th, L, ml, a, check=False)
         else:
             step = float(self.time[frame] - self.time[frame - 1])
-            eq = elastic_tendon.stepped_equilibrium(th, ml, previous, step, a, check=False)
-            v = (eq.fiber_length - previous) / step
-        L = eq.fiber_length
-        return FrameFibers(L, v, th.active_force(L, v, a), th.passive_force(L), th.pennation_angle(L),
-                           eq.at_minimum)
+            L = None if guess is None else _newton_fibers(th, ml, previous, step, a, guess)
+            if L is None:
+                eq = elastic_tendon.stepped_equilibrium(th, ml, previous, step, a, check=False)
+                L, at_minimum = eq.fiber_length, eq.at_minimum
+            else:
+                at_minimum = np.zeros(L.shape, dtype=bool)
+            v = (L - previous) / step
+        return FrameFibers(L, v, th.active_force(L, v, a), th.passive_force(L), th.pennation_angle(L), at_minimum)
 
     def directions(self, frame: int, fibers: FrameFibers) -> np.ndarray:
         """(n_muscles, n_q): −∂Lp/∂q·cos α, the generalised force per newton of fiber force."""
         return -self.gradient[frame] * np.cos(fibers.pennation)[:, None]
+
+
+NEWTON_STEPS = 8
+"""The most Newton steps :func:`_newton_fibers` takes before it leaves the root to the bracketing finder."""
+
+
+def _stepped_residual(th: Thelen2003Arrays, L, ml, previous, step: float, a):
+    """The equilibrium residual [N] of :func:`muscles.elastic_tendon.stepped_equilibrium` at fiber lengths L [m]."""
+    fv = force_velocity((L - previous) / (step * th.Ldot0), a, th.Af, th.Flen, th.fv_linear_extrap_threshold)
+    return elastic_tendon.equilibrium_residual(th, L, ml, a, fv, check=False)
+
+
+def _newton_fibers(th: Thelen2003Arrays, ml, previous, step: float, a, guess) -> np.ndarray | None:
+    """The root [m] of the stepped equilibrium by Newton's method from ``guess`` [m] (the slope by a central
+    difference of 1e-7·L0), once every step is within 4 ulp of L and every root lies strictly between the
+    minimum fiber length and the slack-tendon one (the bracket of the bracketing finder, where the root is
+    unique near a stable equilibrium); None when that is not reached in :data:`NEWTON_STEPS` steps."""
+    low = minimum_fiber_length(th.L0, th.pennation, th.maximum_pennation_angle)
+    high = th.fiber_length(ml)
+    h = 1e-7 * th.L0
+    L = np.asarray(guess, dtype=float)
+    with np.errstate(all="ignore"):
+        for _ in range(NEWTON_STEPS):
+            slope = (_stepped_residual(th, L + h, ml, previous, step, a)
+                     - _stepped_residual(th, L - h, ml, previous, step, a)) / (2.0 * h)
+            change = _stepped_residual(th, L, ml, previous, step, a) / slope
+            L = L - change
+            if not np.all(np.isfinite(L) & (L > low) & (L < high)):
+                return None
+            if np.all(np.abs(change) <= 4.0 * np.finfo(float).eps * L):
+                return L
+    return None
 
 
 @dataclass(frozen=True)
@@ -141,9 +183,10 @@ def solve_frame(opt: StaticOptimizer, load, frames: ElasticTendonFrames, frame: 
     infeasible at an iterate's fibers, ends the iteration as a solver failure ("failed"): an iterate's infeasibility
     does not show that the fixed point is infeasible."""
     a, total, change = np.asarray(start, dtype=float), 0, np.inf
-    residuals, images = [], []
+    residuals, images, guess = [], [], previous
     for k in range(1, TENDON_ITERATIONS + 1):
-        fibers = frames.fibers(frame, a, previous)
+        fibers = frames.fibers(frame, a, previous, guess)
+        guess = None if np.any(fibers.at_minimum) else fibers.length
         D = frames.directions(frame, fibers)
         load(D.T * fibers.fhat_ce[None, :], D.T @ fibers.f_pe, fibers.fhat_ce)
         sol = opt.solve()
@@ -157,7 +200,7 @@ def solve_frame(opt: StaticOptimizer, load, frames: ElasticTendonFrames, frame: 
                                         fibers, k, total, change)
         change = float(np.max(np.abs(sol.a - a), initial=0.0))
         if change <= ACTIVATION_TOLERANCE:
-            return ElasticFrameSolution(sol, frames.fibers(frame, sol.a, previous), k, total, change)
+            return ElasticFrameSolution(sol, frames.fibers(frame, sol.a, previous, guess), k, total, change)
         if residuals and change > np.max(np.abs(residuals[-1])):     # no progress: restart from the plain step
             residuals, images = [], []
         kept = max(len(residuals) - ANDERSON_DEPTH, 0)
