@@ -106,11 +106,14 @@ def test_the_newton_root_from_a_nearby_guess_is_the_bracketed_root(arm26):
 
 @pytest.fixture(scope="module")
 def arm26_runs():
-    """so_elastic.toml over its first 0.3 s: elastic, rigid, and without muscles (inverse dynamics)."""
+    """so_elastic.toml over its first 0.3 s (Modified Static Optimization): elastic, rigid, and without muscles
+    (inverse dynamics)."""
     study = load_study(ARM / "so_elastic.toml")
     study = dataclasses.replace(study, time=dataclasses.replace(study.time, end=0.3))
+    plain = dataclasses.replace(study.optimization, activation_dynamics=False, initial_activation=None)
     return {name: inverse.solve(inverse.build(dataclasses.replace(study, **changes))) for name, changes in
-            (("elastic", {}), ("rigid", {"tendon": "rigid"}), ("none", {"tendon": "rigid", "muscles": None}))}
+            (("elastic", {}), ("rigid", {"tendon": "rigid"}),
+             ("none", {"tendon": "rigid", "muscles": None, "optimization": plain}))}
 
 
 def test_at_the_solution_every_fiber_balances_its_tendon_to_1e_9_newtons(arm26_runs, arm26):

@@ -342,7 +342,8 @@ def _elastic_tendon_frames(options: MuscleIDOptions, paths: MusclePaths, time: n
                          item="tendon", fix='use a "thelen2003" muscle set')
     if options.fatigue or not options.physiological or options.semantics != "thesis":
         raise InputError("elastic tendons are solved with the thesis's semantics, the muscles' physiology and no "
-                         "fatigue", item="tendon", fix="or use rigid tendons")
+                         "fatigue", item="tendon", fix='set semantics = "thesis" and physiological = true without '
+                                                       'fatigue, or tendon = "rigid"')
     return ElasticTendonFrames(paths.muscle_set.thelen2003_arrays(), np.asarray(time, dtype=float), pk.length,
                                pk.rate, pk.gradient)
 

@@ -388,8 +388,8 @@ def build(study: InverseSettings) -> InverseSetup:
     reactions, skipped = ground_reaction_sampler(study, model, times)
     ground_reactions = reactions(times)
     loads = Loads(gravity=study.gravity, point_loads=point_loads(study, model), ground_reactions=ground_reactions)
-    _check_activation_dynamics(study, muscle_set)
     _check_elastic_tendons(study, muscle_set)
+    _check_activation_dynamics(study, muscle_set)
     opt, fatigue = study.optimization, study.fatigue
     bounded = tuple(j for j, d in study.drivers.items() if d.bounded) if muscle_set else ()
     options = MuscleIDOptions(
