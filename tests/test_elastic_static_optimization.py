@@ -8,7 +8,8 @@ pipeline/analyses/elastic_tendon_frames.py): each frame's QP and its fibers' equ
 - identification: the activations of an elastic forward run (one muscle, so the QP has one answer) are recovered to
   first order in the frame step, where rigid tendons are off by ten times more;
 - the round trip: the excitations solved drive the elastic forward model along the measured motion;
-- a frame that does not settle is a solver failure.
+- a frame that does not settle is a solver failure, and so is a strict-mode frame the muscles cannot hold at an
+  iterate's fibers; reserves mode settles with the least reserve.
 """
 
 from __future__ import annotations
@@ -165,12 +166,12 @@ def test_a_frame_that_does_not_settle_is_a_solver_failure(arm26_runs, monkeypatc
     assert "did not settle in 2 iterations" in res.failure.message
 
 
-# --------------------------------------------------------------------------- the stiff-tendon limit
+# --------------------------------------------------------------------------- holds: the stiff-tendon limit, reserves
 
-def test_a_stiff_tendon_gives_the_rigid_tendon_activations_in_proportion_to_its_strain(tmp_path, arm26):
-    muscle_set, _ = arm26
-    study = load_study(elastic_study(tmp_path, "hold.toml", "inverse", ARM / "arm26_shoulder_welded.urdf",
-                                     ARM / "muscles.toml", """
+def hold(folder, load_N: float, reserves: bool = False):
+    """arm26's elbow (shoulder welded) at 90° holding ``load_N`` [N] in the hand for three frames, elastic tendons."""
+    return load_study(elastic_study(folder, "hold.toml", "inverse", ARM / "arm26_shoulder_welded.urdf",
+                                    ARM / "muscles.toml", f"""
         [time]
         start = 0.0
         end = 0.02
@@ -181,8 +182,15 @@ def test_a_stiff_tendon_gives_the_rigid_tendon_activations_in_proportion_to_its_
         [[load]]
         link = "r_ulna_radius_hand"
         xyz = [0.0, -0.30, 0.0]
-        force = [0.0, -60.0, 0.0]
+        force = [0.0, {-load_N}, 0.0]
+        [optimization]
+        reserves = {str(reserves).lower()}
         """))
+
+
+def test_a_stiff_tendon_gives_the_rigid_tendon_activations_in_proportion_to_its_strain(tmp_path, arm26):
+    muscle_set, _ = arm26
+    study = hold(tmp_path, 60.0)
     rigid = inverse.solve(inverse.build(dataclasses.replace(study, tendon="rigid"))).result.activation
     gaps = []
     for strain in (1e-4, 1e-5, 1e-6):       # at rest the fibers do not move: f_V = 1 in both
@@ -190,6 +198,19 @@ def test_a_stiff_tendon_gives_the_rigid_tendon_activations_in_proportion_to_its_
         gaps.append(np.max(np.abs(inverse.solve(inverse.build(stiff)).result.activation - rigid)))
     assert gaps[-1] < 1e-6
     assert np.allclose(np.array(gaps[:-1]) / np.array(gaps[1:]), 10.0, rtol=0.02)     # first order in ε0
+
+
+def test_a_load_beyond_the_muscles_settles_with_the_least_reserve_in_reserves_mode(tmp_path):
+    res = inverse.solve(inverse.build(hold(tmp_path, 600.0, reserves=True))).result
+    assert res.failure is None and set(res.status) == {"reserve"}
+    assert np.all(res.reserve > 100.0)          # N·m: 118 with elastic tendons, 116 with rigid ones
+    assert np.all(res.tendon_iterations <= 3)
+
+
+def test_a_load_beyond_the_muscles_in_strict_mode_is_a_solver_failure_not_a_result(tmp_path):
+    res = inverse.solve(inverse.build(hold(tmp_path, 600.0))).result
+    assert res.solver_failed and inverse.run_status(res) == "solver_failure"
+    assert "could not hold r_elbow_flex" in res.failure.message and "not decided" in res.failure.message
 
 
 # --------------------------------------------------------------------------- identification and the round trip
