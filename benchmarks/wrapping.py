@@ -1,6 +1,7 @@
 """Muscle paths over wrapping surfaces against the same via-point paths, per frame: arm26's six muscles
 with TRI, TRIlat, TRImed and BRA over its TRI cylinder (or a sphere in its place; the set-up of
-tests/test_wrapped_paths.py, restated here: benchmarks do not import tests), and arm26 imported from its .osim
+tests/test_wrapped_paths.py, restated here: benchmarks do not import tests), the triceps through a torus against
+the same three over the cylinder (tests/test_wrapped_paths_torus.py), and arm26 imported from its .osim
 with all its wrap objects (two cylinders, two ellipsoids), each against the same set without wraps, over an
 elbow-and-shoulder motion of ``--frames`` frames (1: one pose, what forward dynamics asks on every evaluation);
 each call repeated to fill about 1000 frames, alternated, median of ``--repeat``. Prints `name: value` lines
@@ -36,6 +37,14 @@ BALL = {"name": "ball", "kind": "sphere", "link": "r_humerus", "xyz": [0.0028, -
         "rotation": [0.0, 0.0, 0.0], "radius": 0.018}
 """A sphere in TRI's place (no counterpart in arm26)."""
 
+TORUS_INNER, TORUS_OUTER = 0.016, 0.03
+TORUS = {"name": "TOR", "kind": "torus", "link": "r_humerus", "xyz": [0.0028 - TORUS_OUTER, -0.2919, -0.0069],
+         "rotation": [-np.pi / 2, 0.0, 0.0], "inner_radius": TORUS_INNER, "outer_radius": TORUS_OUTER}
+"""[m, rad] The test torus of tests/test_wrapped_paths_torus.py: its axis along the humerus's y, its tube's centre
+circle through TRI's centre; the triceps pass through its hole (BRA, in front of the elbow, is left straight)."""
+
+TRICEPS = ("TRIlong", "TRIlat", "TRImed")
+
 WRAPPED = ("TRIlong", "TRIlat", "TRImed", "BRA")
 
 
@@ -64,7 +73,9 @@ def main() -> None:
              "one_muscle_via_points": MusclePaths(model, arm26_set(TRI, ()).subset(["TRIlat"])),
              "cylinder": MusclePaths(model, arm26_set(TRI)),
              "one_muscle_cylinder": MusclePaths(model, arm26_set(TRI).subset(["TRIlat"])),
-             "sphere": MusclePaths(model, arm26_set(BALL))}
+             "sphere": MusclePaths(model, arm26_set(BALL)),
+             "triceps_cylinder": MusclePaths(model, arm26_set(TRI, TRICEPS)),
+             "triceps_torus": MusclePaths(model, arm26_set(TORUS, TRICEPS))}
     osim = read_osim(ROOT / "robots" / "arm26" / "arm26.osim")
     bodies, names = ["base", "r_humerus", "r_ulna_radius_hand"], arm26_set(TRI).names
     cases["osim_via_points"] = MusclePaths(model, import_limb(osim, bodies, names, drop_wrap=True).muscle_set)
@@ -86,6 +97,8 @@ def main() -> None:
     print(f"ratio.cylinder_over_via_points: {per_frame['cylinder'] / per_frame['via_points']:.2f}")
     print(f"ratio.sphere_over_via_points: {per_frame['sphere'] / per_frame['via_points']:.2f}")
     print(f"ratio.osim_all_wraps_over_via_points: {per_frame['osim_all_wraps'] / per_frame['osim_via_points']:.2f}")
+    print(f"ratio.torus_over_via_points: {per_frame['triceps_torus'] / per_frame['via_points']:.2f}")
+    print(f"ratio.torus_over_cylinder: {per_frame['triceps_torus'] / per_frame['triceps_cylinder']:.2f}")
     print(f"ratio.one_muscle_cylinder_over_via_points: "
           f"{per_frame['one_muscle_cylinder'] / per_frame['one_muscle_via_points']:.2f}")
 
