@@ -59,6 +59,67 @@ def test_imported_wrapped_paths_match_opensim(imported):
         assert np.max(np.abs(arms[:, m] - ref[f"{name}_moment_arm_r_elbow_flex"])) < 5e-4, name
 
 
+SINGLE_WRAPS = ["TRIlat", "TRImed", "BRA"]
+"""The muscles whose only wrap is the TRI cylinder (OpenSim's single-wrap tangent points)."""
+
+
+def test_single_wrap_lengths_are_opensims(imported):
+    """BRA, TRIlat and TRImed over elbow 0–130°: lengths within 1e-9 m of arm26_paths.csv (measured 3e-13 m; the
+    geodesic was 0.024 mm off)."""
+    model = load_model(imported / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset(SINGLE_WRAPS))
+    ref = read_table(OPENSIM_EXPECTED / "arm26_paths.csv")
+    q = model.q_from_joint_angles({"r_shoulder_elev": ref["r_shoulder_elev_rad"],
+                                   "r_elbow_flex": ref["r_elbow_flex_rad"]})
+    length = paths.kinematics(q).length
+    for m, name in enumerate(paths.names):
+        assert np.max(np.abs(length[:, m] - ref[f"{name}_length"])) < 1e-9, name
+
+
+def test_single_wrap_moment_arms_are_minus_the_derivative_of_opensims_length(imported):
+    """Over elbow 0–130° in 5° steps, ours within 1e-8 m of −∂L/∂θ of OpenSim's own length (central differences of
+    1e-6 rad run here). OpenSim's computeMomentArm holds its tangent points fixed on the cylinder, which is not
+    −∂L/∂θ since its tangent points are not stationary: 0.154 mm off for BRA at 0°, as the test measures."""
+    osim = pytest.importorskip("opensim")
+    om = osim.Model(str(ARM))
+    state = om.initSystem()
+    elbow = om.getCoordinateSet().get("r_elbow_flex")
+    degrees = np.arange(0.0, 131.0, 5.0)
+    h = 1e-6
+
+    def length(name, angle):
+        elbow.setValue(state, angle)
+        om.realizePosition(state)
+        return om.getMuscles().get(name).getGeometryPath().getLength(state)
+
+    model = load_model(imported / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset(SINGLE_WRAPS))
+    q = model.q_from_joint_angles({"r_shoulder_elev": np.zeros(len(degrees)), "r_elbow_flex": np.radians(degrees)})
+    arms = paths.moment_arms(q, "r_elbow_flex")
+    inconsistency = 0.0
+    for m, name in enumerate(paths.names):
+        derivative, reported = [], []
+        for e in np.radians(degrees):
+            derivative.append(-(length(name, e + h) - length(name, e - h)) / (2 * h))
+            length(name, e)
+            reported.append(om.getMuscles().get(name).getGeometryPath().computeMomentArm(state, elbow))
+        assert np.max(np.abs(arms[:, m] - derivative)) < 1e-8, name
+        inconsistency = max(inconsistency, np.max(np.abs(np.array(reported) - derivative)))
+    assert inconsistency == pytest.approx(1.54e-4, abs=5e-6)
+
+
+def test_trilong_length_has_no_step_where_the_glenoid_cylinder_starts_wrapping():
+    """Shoulder 46.3–47.3° in 0.001° steps (elbow 0°): OpenSim's end rule applies to its tangent points before
+    its tangency iterations, so no step there (ours had 1.94 mm at 46.81° from applying it to the geodesic's);
+    measured 5e-7 m, the steps elsewhere, as OpenSim's."""
+    model = load_model(ROBOTS / "arm26" / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(ROBOTS / "arm26" / "muscles_wrapped.toml").subset(["TRIlong"]))
+    degrees = np.arange(46.3, 47.3, 0.001)
+    q = model.q_from_joint_angles({"r_shoulder_elev": np.radians(degrees), "r_elbow_flex": np.zeros(len(degrees))})
+    steps = np.abs(np.diff(paths.kinematics(q).length[:, 0]))
+    assert steps.max() < 2 * np.median(steps)
+
+
 def edited_arm26(folder, edit):
     """arm26.osim with ``edit`` applied to its XML tree, written into ``folder``: the imported limb's reader."""
     tree = ET.parse(ARM)

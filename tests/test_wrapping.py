@@ -172,6 +172,98 @@ def test_cylinder_quadrant_wraps_a_path_on_the_forbidden_side():
     assert w.active[0] and w.t1[0, 0] > 0 and w.t2[0, 0] > 0
 
 
+def random_segments(n, seed):
+    """n segments P → S (n, 3) [m] with both ends within 8 cm of a cylinder of radius 2 cm (some of them cut it)."""
+    rng = np.random.default_rng(seed)
+    return [np.column_stack([rng.uniform(-0.08, 0.08, (n, 2)), rng.uniform(-0.04, 0.04, n)]) for _ in range(2)]
+
+
+def opensim_single_wrap_lengths(osim, P, S, quadrant, radius=0.02, length=0.1):
+    """OpenSim's length of the two-point path P → S (ground) over a WrapCylinder on ground (its only wrap): each
+    point on a body of a free joint, moved by its translation coordinates."""
+    model = osim.Model()
+    bodies = []
+    for k in (1, 2):
+        body = osim.Body(f"b{k}", 1.0, osim.Vec3(0), osim.Inertia(1e-3))
+        model.addBody(body)
+        model.addJoint(osim.FreeJoint(f"j{k}", model.getGround(), body))
+        bodies.append(body)
+    cylinder = osim.WrapCylinder()
+    cylinder.setName("cylinder")
+    cylinder.set_radius(radius)
+    cylinder.set_length(length)
+    cylinder.set_quadrant(quadrant)
+    model.getGround().addWrapObject(cylinder)
+    actuator = osim.PathActuator()
+    actuator.setName("path")
+    for k, body in enumerate(bodies):
+        actuator.addNewPathPoint(f"p{k}", body, osim.Vec3(0))
+    model.addForce(actuator)
+    actuator.updGeometryPath().addPathWrap(cylinder)
+    state = model.initSystem()
+    coordinates = model.getCoordinateSet()
+    lengths = []
+    for p, s in zip(P, S):
+        for joint, point in (("j1", p), ("j2", s)):
+            for k, value in enumerate(point):
+                coordinates.get(f"{joint}_coord_{3 + k}").setValue(state, value, False)
+        model.realizePosition(state)
+        lengths.append(actuator.getGeometryPath().getLength(state))
+    return np.array(lengths)
+
+
+@pytest.mark.parametrize("quadrant", ["all", "x", "-x", "y", "-y"])
+def test_single_wrap_cylinder_is_opensims(quadrant):
+    """A cylinder that is a path's only wrap, against OpenSim 4.6's WrapCylinder run here over 200 random segments:
+    the same segments wrapped, lengths within 1e-12 m (measured 3e-14 m). The geodesic differs (0.1 mm without a
+    quadrant; with one, up to 0.17 m where OpenSim's long way round takes a full turn more)."""
+    osim = pytest.importorskip("opensim")
+    P, S = random_segments(200, seed=len(quadrant) + ord(quadrant[-1]))
+    theirs = opensim_single_wrap_lengths(osim, P, S, quadrant)
+    ours = wrap_cylinder(P, S, 0.02, 0.1, QUADRANT_SIDES[quadrant], single_wrap=True)
+    assert np.array_equal(ours.active, theirs > np.linalg.norm(S - P, axis=1) + 1e-12)
+    assert 30 < ours.active.sum() < 200
+    assert np.max(np.abs(ours.length - theirs)) < 1e-12
+    geodesic = wrap_cylinder(P, S, 0.02, 0.1, QUADRANT_SIDES[quadrant])
+    assert np.max(np.abs(geodesic.length - theirs)) > 1e-5
+
+
+@pytest.mark.parametrize("quadrant", ["all", "x", "-y"])
+def test_single_wrap_gradient_matches_central_differences(quadrant):
+    """∂L/∂P and ∂L/∂S of OpenSim's single-wrap length (complex steps) against central differences of step 1e-8 m
+    over the random segments that wrap, away from a change of OpenSim's case (where the differences straddle it):
+    within 2e-8 (measured 6e-9, the differences' rounding; their truncation error falls as h², 1.4e-5 at 1e-6 m);
+    and they are not the straight parts' unit vectors (L is not stationary in the tangent points)."""
+    P, S = random_segments(300, seed=7)
+    side = QUADRANT_SIDES[quadrant]
+    w = wrap_cylinder(P, S, 0.02, 0.1, side, single_wrap=True)
+    h, errors, cases = 1e-8, [], []
+    for k in range(6):
+        e = np.zeros(6)
+        e[k] = h
+        plus = wrap_cylinder(P + e[:3], S + e[3:], 0.02, 0.1, side, single_wrap=True)
+        minus = wrap_cylinder(P - e[:3], S - e[3:], 0.02, 0.1, side, single_wrap=True)
+        cases.append(plus.active & minus.active & (np.abs(plus.length + minus.length - 2 * w.length) < 1e-9))
+        errors.append(np.abs((plus.length - minus.length) / (2 * h) - np.hstack([w.d_first, w.d_last])[:, k]))
+    smooth = w.active & np.all(cases, axis=0)
+    assert smooth.sum() > 50
+    assert np.max(np.array(errors)[:, smooth]) < 2e-8
+    straight = (P - w.t1)[smooth] / np.linalg.norm((P - w.t1)[smooth], axis=1, keepdims=True)
+    assert np.max(np.abs(w.d_first[smooth] - straight)) > 1e-3
+
+
+def test_single_wrap_path_is_never_shorter_than_the_geodesic():
+    """Without a quadrant both go the short way round; the geodesic is the shortest path over the cylinder, so
+    OpenSim's single-wrap path is as long or longer (by up to 0.1 mm over these segments)."""
+    P, S = random_segments(400, seed=11)
+    single = wrap_cylinder(P, S, 0.02, 1.0, single_wrap=True)
+    geodesic = wrap_cylinder(P, S, 0.02, 1.0)
+    both = single.active & geodesic.active
+    assert both.sum() > 50
+    assert np.all(single.length[both] >= geodesic.length[both] - 1e-15)
+    assert np.max(single.length[both] - geodesic.length[both]) > 1e-6
+
+
 def test_ellipsoid_of_equal_semi_axes_gives_the_great_circle():
     """OpenSim's plane through P, S and c₁ is the great circle's when the ellipsoid is a sphere, and the
     arc here is integrated, not summed from 1 mm chords: the sphere's answer to 1e-9."""

@@ -135,12 +135,13 @@ class _BoundSurface:
         t = np.clip(((centre - P) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
         return np.linalg.norm(P + t[:, None] * d - centre, axis=1) < reach
 
-    def wrap(self, P, S):
+    def wrap(self, P, S, single_wrap: bool = False):
         """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere`` or ``wrap_ellipsoid`` of
-        local P, S (f, 3)."""
+        local P, S (f, 3); ``single_wrap``: the surface is the path's only wrap (OpenSim's WrapCylinder then
+        skips its tangency iterations)."""
         s = self.surface
         if s.kind == "cylinder":
-            return wrap_cylinder(P, S, s.radius, s.length, QUADRANT_SIDES[s.quadrant])
+            return wrap_cylinder(P, S, s.radius, s.length, QUADRANT_SIDES[s.quadrant], single_wrap)
         if s.kind == "ellipsoid":
             return wrap_ellipsoid(P, S, s.dimensions, QUADRANT_SIDES[s.quadrant])
         return wrap_sphere(P, S, s.radius, QUADRANT_SIDES[s.quadrant])
@@ -189,13 +190,21 @@ class _Node:
 
     def gradient(self) -> np.ndarray:
         """This node's part ``weightᵀ ∂r/∂q`` (f, n_q) of ∂L/∂q."""
-        w = self.weight
         if self.surface is None:
-            return w @ self.jacobian if self.jacobian.ndim == 2 else np.einsum("fi,fiq->fq", w, self.jacobian)
-        b = self.surface
-        xyz = b.centre + self.local @ b.rotation.T                     # in the link frame
-        # Σ_c xyz_c wᵀ dC[c] as one product: (xyz ⊗ w) (f, 9) by dC (9, n_q)
-        return w @ b.C_origin + (xyz[:, :, None] * w[:, None, :]).reshape(len(w), 9) @ b.dC.reshape(9, -1)
+            return _point_gradient(self.jacobian, self.weight)
+        return _link_point_gradient(self.surface, self.local, self.weight)
+
+
+def _point_gradient(jacobian, w) -> np.ndarray:
+    """``wᵀ ∂r/∂q`` (f, n_q) of a point of Jacobian ``jacobian`` ((3, n_q) or (f, 3, n_q)), w (f, 3)."""
+    return w @ jacobian if jacobian.ndim == 2 else np.einsum("fi,fiq->fq", w, jacobian)
+
+
+def _link_point_gradient(b, local, w) -> np.ndarray:
+    """``wᵀ ∂r/∂q`` (f, n_q) of the points of the surface ``b``'s link at ``local`` (f, 3) in its frame."""
+    xyz = b.centre + local @ b.rotation.T                              # in the link frame
+    # Σ_c xyz_c wᵀ dC[c] as one product: (xyz ⊗ w) (f, 9) by dC (9, n_q)
+    return w @ b.C_origin + (xyz[:, :, None] * w[:, None, :]).reshape(len(w), 9) @ b.dC.reshape(9, -1)
 
 
 @dataclass(frozen=True)
@@ -424,6 +433,8 @@ class MusclePaths:
             nodes = [_Node(pos[frames, k], jac[k] if jac[k].ndim == 2 else jac[k][frames]) for k in idx]
             node_of = dict(zip(idx, nodes))                           # path point → node
             pairs = []                                                 # (surface, centre, axes, T₁, T₂)
+            single_wrap = len(self._wraps[m]) == 1
+            corrections = []                                           # (P, S, surface, centre, axes, Δ_P, Δ_S)
             for bound, point_range in self._wraps[m]:
                 first, last = (0, len(pattern) - 1) if point_range is None else (point_range[0] - 1,
                                                                                   point_range[1] - 1)
@@ -440,8 +451,9 @@ class MusclePaths:
                 P = np.concatenate([nodes[i].position for i in candidates])
                 S = np.concatenate([nodes[i + 1].position for i in candidates])
                 rep = (len(candidates), 1)
-                seg = bound.wrap(np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), P - np.tile(centre, rep)),
-                                 np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), S - np.tile(centre, rep)))
+                P_local = np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), P - np.tile(centre, rep))
+                S_local = np.einsum("fij,fi->fj", np.tile(axes, rep + (1,)), S - np.tile(centre, rep))
+                seg = bound.wrap(P_local, S_local, single_wrap=single_wrap)
                 near = np.concatenate([reach[i] for i in candidates])
                 usable = (seg.active & near & (np.linalg.norm(S - P, axis=1) > 1e-12)).reshape(len(candidates), -1)
                 use = usable & (np.cumsum(usable, axis=0) == 1)          # the first segment it touches
@@ -454,6 +466,9 @@ class MusclePaths:
                                            fallback.position), surface=bound, local=t[rows], use=use[c],
                                   fallback=fallback) for t in (seg.t1, seg.t2)]
                     ends[0].surface_after = np.where(use[c], seg.surface_length[rows], 0.0)
+                    if single_wrap:
+                        corrections.append((nodes[i], nodes[i + 1], bound, centre, axes,
+                                            *self._off_envelope(seg, rows, use[c], axes, P_local, S_local)))
                     nodes[i + 1:i + 1] = ends
                     pairs.append((bound, centre, axes, *ends))
             if len(pairs) > 1:
@@ -472,7 +487,8 @@ class MusclePaths:
                 n.fallback.weight = n.fallback.weight + np.where(n.use[:, None], 0.0, n.weight)
                 n.weight = np.where(n.use[:, None], n.weight, 0.0)
             length[frames] = seg_len.sum(axis=1) + sum(n.surface_after for n in nodes if n.surface_after is not None)
-            gradient[frames] = sum(n.gradient() for n in nodes)
+            gradient[frames] = sum(n.gradient() for n in nodes) + sum(self._off_envelope_gradient(*c)
+                                                                      for c in corrections)
             on_surface = [(k, n) for k, n in enumerate(nodes) if n.surface_after is not None]
             used = np.array([np.ones(len(frames), bool) if n.use is None else n.use for n in nodes])  # (nodes, f)
             for j, f in enumerate(frames):
@@ -486,6 +502,26 @@ class MusclePaths:
                 for j, f in enumerate(frames):
                     points[f] = r[j]
         return [m], length[:, None], gradient[:, None], [points], [arcs]
+
+    @staticmethod
+    def _off_envelope(seg, rows, use, axes, P, S):
+        """(Δ_P, Δ_S, P, S): Δ_P, Δ_S (f, 3) in ground, where the wrap is used, the wrap's ∂L/∂P and ∂L/∂S
+        (``seg.d_first``, ``d_last``) less the unit vectors of its straight parts: the part of L's gradient that
+        holding the tangent points fixed in the surface's link leaves out (zero where L is stationary in the
+        tangent points, as on the geodesics; not on OpenSim's single-wrap cylinder). P, S (f, 3): the segment's
+        ends in the surface's frame."""
+        P, S = P[rows], S[rows]
+        straight = (P - seg.t1[rows], S - seg.t2[rows])                # zero where the wrap is unused
+        straight = [d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300) for d in straight]
+        local = (seg.d_first[rows] - straight[0], seg.d_last[rows] - straight[1])
+        return (*(np.where(use[:, None], np.einsum("fij,fj->fi", axes, d), 0.0) for d in local), P, S)
+
+    @staticmethod
+    def _off_envelope_gradient(first, last, bound, centre, axes, d_first, d_last, P, S) -> np.ndarray:
+        """(f, n_q): Δ_Pᵀ (∂P/∂q − ∂P̄/∂q) + Δ_Sᵀ (∂S/∂q − ∂S̄/∂q), P̄ and S̄ the points of the surface's link
+        where P and S are (the length depends on P and S in the surface's frame only)."""
+        return (_point_gradient(first.jacobian, d_first) - _link_point_gradient(bound, P, d_first) +
+                _point_gradient(last.jacobian, d_last) - _link_point_gradient(bound, S, d_last))
 
     @staticmethod
     def _settle(nodes: list[_Node], pairs: list) -> None:

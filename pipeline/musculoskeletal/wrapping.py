@@ -24,8 +24,15 @@ shorter if both do, the one further on that side if neither does). It is *active
   either side of the quadrant's plane and the nearest point lies on the other side; always while both
   P and S lie on the other side;
 
-and not when both tangent points lie beyond the cylinder's ends (|z| > length/2) or when P or S is
-inside the cylinder (ρ ≤ R; OpenSim's ``insideRadius``: the straight segment is kept).
+and not when both of OpenSim's preliminary tangent points (:func:`_single_wrap_tangents`, before its tangency
+iterations) lie beyond the cylinder's ends (|z| > length/2), or when P or S is inside the cylinder (ρ ≤ R;
+OpenSim's ``insideRadius``: the straight segment is kept).
+
+A cylinder that is a path's only wrap (OpenSim's ``WrapResult.singleWrap``) is not the geodesic in OpenSim
+4.6: WrapCylinder then keeps its preliminary tangent points (tangent in the cross-section, their heights from a
+plane construction, :func:`_single_wrap_tangents`) and joins them by a helix; ``single_wrap=True`` gives that path,
+to rounding (3e-14 m against OpenSim over random segments, every quadrant). It is as long as the geodesic or
+longer (by up to 0.1 mm on arm26's BRA, whose elbow moment arm changes by 1.4 %).
 
 Sphere of radius R (OpenSim's WrapSphere): the path lies in the plane of P, S and the centre, on a great
 circle: with γ the angle between P and S seen from the centre, ``θ = γ − α₁ − α₂`` the short way
@@ -58,7 +65,9 @@ the straight segment cuts the ellipsoid (both intersections between P and S), as
 
 Derivatives. L is a minimum over the tangent points on the surface, so (envelope theorem) its gradient
 with respect to P and S is the unit vector along the straight part: ``∂L/∂P = (P − T₁)/|P − T₁|``,
-``∂L/∂S = (S − T₂)/|S − T₂|``; for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
+``∂L/∂S = (S − T₂)/|S − T₂|``. OpenSim's single-wrap length is not stationary in its tangent points: its gradient
+is taken by complex steps through the construction (exact to rounding), and differs from the straight parts'
+directions (:meth:`pipeline.musculoskeletal.paths.MusclePaths._off_envelope` adds the difference); for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
 points are moving points held fixed in the surface's link at their current place (their sliding on the
 surface changes L only at second order). Where the wrap is inactive the result holds the straight
 segment (``length = |S − P|``, t1 = P, t2 = S). On an ellipsoid L is a minimum only within the plane,
@@ -146,10 +155,14 @@ def _activity(P, S, near, t, radius, axis_mask, quadrant):
 
 
 def wrap_cylinder(P: np.ndarray, S: np.ndarray, radius: float, length: float,
-                  quadrant: tuple[int, float] | None = None) -> WrappedSegment:
-    """The shortest path P → S over the cylinder of ``radius`` [m] and ``length`` [m] along z (module
-    docstring); P, S (n, 3) [m] in the cylinder's frame."""
+                  quadrant: tuple[int, float] | None = None, single_wrap: bool = False) -> WrappedSegment:
+    """The path P → S over the cylinder of ``radius`` [m] and ``length`` [m] along z (module docstring); P, S
+    (n, 3) [m] in the cylinder's frame. The shortest path (the helix geodesic), or, with ``single_wrap`` (the
+    cylinder is the path's only wrap), OpenSim's tangent points of a single wrap (:func:`_single_wrap_tangents`)
+    with the exact gradient of that length."""
     P, S = np.atleast_2d(np.asarray(P, float)), np.atleast_2d(np.asarray(S, float))
+    if single_wrap:
+        return _single_wrap_cylinder(P, S, float(radius), float(length), quadrant)
     R = float(radius)
     rho1, rho2 = np.hypot(P[:, 0], P[:, 1]), np.hypot(S[:, 0], S[:, 1])
     outside = (rho1 > R) & (rho2 > R)
@@ -175,12 +188,141 @@ def wrap_cylinder(P: np.ndarray, S: np.ndarray, radius: float, length: float,
     z1, z2 = P[:, 2] + dz * a1 / H, P[:, 2] + dz * (a1 + R * theta) / H
     t1 = np.stack([R * np.cos(b1), R * np.sin(b1), z1], axis=1)
     t2 = np.stack([R * np.cos(b2), R * np.sin(b2), z2], axis=1)
+    # OpenSim applies the end rule to its tangent points before its tangency iterations
+    first, second, _ = _single_wrap_tangents(P, S, R, quadrant)
+    active = outside & _within_ends(first[:, 2].real, second[:, 2].real, length) & \
+        _cylinder_activity(P, S, R, quadrant)
+    return _segment(P, S, active, t1, t2, np.hypot(R * theta, dz * R * theta / H))
+
+
+def _within_ends(z1, z2, length):
+    """OpenSim's cylinder-end rule: a wrap applies unless both tangent points lie beyond the ends."""
+    half = 0.5 * float(length)
+    return (np.abs(z1) <= half) | (np.abs(z2) <= half)
+
+
+def _cylinder_activity(P, S, R, quadrant):
+    """OpenSim's rule for a cylinder wrap to apply, before the end rule (module docstring)."""
     mask = np.array([1.0, 1.0, 0.0])
     t, near = _nearest_on_line(P, S, mask)
-    half = 0.5 * float(length)
-    within = (np.abs(z1) <= half) | (np.abs(z2) <= half)
-    active = outside & within & _activity(P, S, near, t, R, mask, quadrant)
-    return _segment(P, S, active, t1, t2, np.hypot(R * theta, dz * R * theta / H))
+    return _activity(P, S, near, t, R, mask, quadrant)
+
+
+def _side(x, sign):
+    """Whether x lies on the quadrant's side, with OpenSim's DSIGN (0 counts as positive)."""
+    return np.where(x >= 0, 1.0, -1.0) == sign
+
+
+def _norm(v):
+    """|v| along the last axis, analytic in v (real or complex: :func:`_single_wrap_cylinder`'s complex step)."""
+    return np.sqrt((v * v).sum(axis=-1))
+
+
+def _direction(v):
+    """v / |v| along the last axis (0 where v = 0), analytic in v as :func:`_norm`."""
+    norm = _norm(v)[..., None]
+    return v / np.where(norm.real > 0, norm, 1.0)
+
+
+def _angle(y, x):
+    """atan2(y, x) [rad], extended to complex y, x to first order in their imaginary parts."""
+    r2 = (x.real**2 + y.real**2)
+    return np.arctan2(y.real, x.real) + 1j * (x.real * np.imag(y) - y.real * np.imag(x)) / np.where(r2 > 0, r2, 1.0)
+
+
+def _single_wrap_tangents(P, S, R, quadrant):
+    """OpenSim's WrapCylinder::wrapLine up to ``_make_spiral_path``, in the cylinder's frame, for P, S (f, 3) outside
+    the cylinder: the tangent points T₁, T₂ (f, 3) and the turn θ (f,) [rad] about the axis between them. For a path
+    with one wrap (GeometryPath sets ``WrapResult.singleWrap`` when the path has one PathWrap) they are OpenSim's:
+    ``_make_spiral_path`` then skips ``_adjust_tangent_point``; for several, OpenSim's end rule is applied to them.
+
+    1. In the cross-section, the two tangent points from P (angles φ₁ ± α₁, α₁ = acos(R/ρ₁), at P's height) and
+       from S (φ₂ ± α₂, at S's height); one from each: without a quadrant, the pair closest in angle; with one, the
+       pair and the side (near or far) given by which candidates lie on the quadrant's side, case by case as in
+       wrapLine, the long way round when ((T₁ − P) + (T₂ − S))·((T₁ − p₁₁) + (T₂ − p₂₂)) < 0, p₁₁ and p₂₂ the
+       points of the axis at P's and S's heights.
+    2. The apex: M = P + ρ₁/(ρ₁ + ρ₂) (S − P) on the straight segment; the point of the cylinder at M's height in
+       the plane of P, S and the axis point there, the one nearer M (the farther for a far-side wrap).
+    3. Each tangent point slides along the cylinder (in z) onto the plane of P, S and the apex, where that brings
+       its height nearer the other end's (T₁'s nearer S's than P's is, T₂'s nearer P's than S's is).
+    4. θ the angle from T₁ to T₂ about the axis, in [−π, π] (4.6's atan2 in ``_make_spiral_path``), and the part
+       on the surface the helix of length √((R θ)² + Δz²); the long way round, 2π − θ: a full turn more than the
+       short way when θ < 0 (so OpenSim 4.6).
+    The straight parts are tangent in the cross-section but not in z, so L is not stationary in the tangent
+    points. Everything is analytic in P and S between OpenSim's case distinctions (decided on the real parts):
+    complex P, S give the derivatives (:func:`_single_wrap_cylinder`)."""
+    rho1, rho2 = _norm(P[:, :2]), _norm(S[:, :2])
+    phi1, phi2 = _angle(P[:, 1], P[:, 0]), _angle(S[:, 1], S[:, 0])
+    al1 = np.arccos(np.where(rho1.real > R, R / rho1, 1.0))
+    al2 = np.arccos(np.where(rho2.real > R, R / rho2, 1.0))
+    first = {"a": phi1 + al1, "b": phi1 - al1}
+    second = {"a": phi2 + al2, "b": phi2 - al2}
+    long = np.zeros(len(P), dtype=bool)
+    if quadrant is None or quadrant[0] == 2:
+        pairs = [("a", "a"), ("a", "b"), ("b", "a"), ("b", "b")]
+        best = np.argmax([np.cos((first[i] - second[j]).real) for i, j in pairs], axis=0)   # the first of equals
+        b1 = np.choose(best, [first[i] for i, _ in pairs])
+        b2 = np.choose(best, [second[j] for _, j in pairs])
+        far = np.zeros(len(P), dtype=bool)
+    else:
+        axis, sign = quadrant
+        trig = np.cos if axis == 0 else np.sin
+        on1a, on1b = _side(trig(first["a"].real), sign), _side(trig(first["b"].real), sign)
+        on2a, on2b = _side(trig(second["a"].real), sign), _side(trig(second["b"].real), sign)
+        gap = {pair: np.arccos(np.clip(np.cos((first[pair[0]] - second[pair[1]]).real), -1.0, 1.0))
+               for pair in ("ab", "ba")}
+        closer = gap["ab"] > gap["ba"]                                  # OpenSim's alpha > beta
+        # (T₁b, T₂a) or (T₁a, T₂b), and the far side, case by case as in wrapLine
+        ba = np.where(on1a & on1b, on2a, np.where(on1a, False, np.where(on1b, True, on2a | (~on2b & ~closer))))
+        far = np.where(~on1a & ~on1b & ~on2a & ~on2b, True, np.where(ba, ~closer, closer))
+        b1 = np.where(ba, first["b"], first["a"])
+        b2 = np.where(ba, second["a"], second["b"])
+    t1 = np.stack([R * np.cos(b1), R * np.sin(b1), P[:, 2]], axis=1)
+    t2 = np.stack([R * np.cos(b2), R * np.sin(b2), S[:, 2]], axis=1)
+    if quadrant is not None and quadrant[0] != 2:
+        p11, p22 = P * np.array([0.0, 0.0, 1.0]), S * np.array([0.0, 0.0, 1.0])
+        long = (((t1 - P) + (t2 - S)) * ((t1 - p11) + (t2 - p22))).sum(axis=1).real < 0.0
+    M = P + (rho1 / (rho1 + rho2))[:, None] * (S - P)
+    axis_point = M * np.array([0.0, 0.0, 1.0])
+    normal = _direction(np.cross(_direction(P - axis_point), _direction(S - axis_point)))
+    vertical = _direction(np.cross(np.array([0.0, 0.0, 1.0]), normal))
+    near_plus = _norm(M - (axis_point + R * vertical)).real < _norm(M - (axis_point - R * vertical)).real
+    apex = axis_point + R * np.where(near_plus != far, 1.0, -1.0)[:, None] * vertical
+    plane = _direction(np.cross(_direction(P - apex), _direction(S - apex)))
+    offset = -(P * plane).sum(axis=1)
+    for t, own, other in ((t1, P[:, 2], S[:, 2]), (t2, S[:, 2], P[:, 2])):
+        crossing = np.abs(20.0 * plane[:, 2].real) >= 1e-5              # OpenSim's segment ±10 m along the axis
+        z = -(offset + plane[:, 0] * t[:, 0] + plane[:, 1] * t[:, 1]) / np.where(crossing, plane[:, 2], 1.0)
+        slide = crossing & (np.abs((z - t[:, 2]).real) <= 10.0) & ((z - other).real ** 2 < (own - other).real ** 2)
+        t[:, 2] = np.where(slide, z, t[:, 2])
+    turn = b2 - b1
+    turn = turn - 2 * np.pi * np.round(turn.real / (2 * np.pi))             # T₁ to T₂ about +z, in [−π, π]
+    return t1, t2, np.where(long, 2 * np.pi - turn, np.where(turn.real >= 0, 1.0, -1.0) * turn)
+
+
+COMPLEX_STEP = 1e-30
+"""[m] The imaginary step of the complex-step derivatives of a single wrap's length: ∂L/∂x = Im L(x + i h)/h,
+exact to rounding (no difference is taken)."""
+
+
+def _single_wrap_cylinder(P, S, R, length, quadrant):
+    """:func:`wrap_cylinder` with ``single_wrap``: OpenSim's tangent points and length (:func:`_single_wrap_tangents`)
+    and the gradient of that length, which is not stationary in the tangent points (so not the straight parts'
+    directions), by complex steps of :data:`COMPLEX_STEP` in each coordinate of P and S, evaluated together."""
+    n = len(P)
+    outside = (np.hypot(P[:, 0], P[:, 1]) > R) & (np.hypot(S[:, 0], S[:, 1]) > R)
+    steps = 1j * COMPLEX_STEP * np.eye(6)
+    Ps = (P[None] + steps[:, None, :3]).reshape(-1, 3)
+    Ss = (S[None] + steps[:, None, 3:]).reshape(-1, 3)
+    t1, t2, theta = _single_wrap_tangents(Ps, Ss, R, quadrant)
+    L = _norm(Ps - t1) + np.sqrt((R * theta) ** 2 + (t2[:, 2] - t1[:, 2]) ** 2) + _norm(Ss - t2)
+    gradient = (L.imag / COMPLEX_STEP).reshape(6, n).T                          # (n, 6): ∂L/∂P, ∂L/∂S
+    t1, t2, theta = t1[:n].real, t2[:n].real, theta[:n].real
+    active = outside & _within_ends(t1[:, 2], t2[:, 2], length) & _cylinder_activity(P, S, R, quadrant)
+    segment = _segment(P, S, active, t1, t2, np.hypot(R * theta, t2[:, 2] - t1[:, 2]))
+    return WrappedSegment(segment.active, segment.length, segment.surface_length, segment.t1, segment.t2,
+                          np.where(active[:, None], gradient[:, :3], segment.d_first),
+                          np.where(active[:, None], gradient[:, 3:], segment.d_last))
 
 
 def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
@@ -303,7 +445,14 @@ def _plane_point(P, S, a, quadrant):
     c1 = np.where(w <= 0.0, fan, c1)
     if quadrant is not None:
         axis, sign = quadrant
-        c1[:, axis] = np.where(np.sign(c1[:, axis]) != sign, -c1[:, axis], c1[:, axis])
+        wrong = ~_side(c1[:, axis], sign)
+        # OpenSim's fan weight: 1 − w (at most 1), the flipped coordinate pulled that share of the way to the plane
+        # of symmetry, then back onto the surface
+        fan_weight = np.minimum(1.0 - (mu_k - FAN_BLEND[0]) / (FAN_BLEND[1] - FAN_BLEND[0]), 1.0)
+        pulled = wrong & (fan_weight > 0.0)
+        c1[:, axis] = np.where(wrong, -c1[:, axis] * np.where(pulled, 1.0 - fan_weight, 1.0), c1[:, axis])
+        if pulled.any():
+            c1[pulled] = nearest_on_ellipsoid(c1[pulled], a)
     return c1
 
 
