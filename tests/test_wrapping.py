@@ -178,9 +178,9 @@ def random_segments(n, seed):
     return [np.column_stack([rng.uniform(-0.08, 0.08, (n, 2)), rng.uniform(-0.04, 0.04, n)]) for _ in range(2)]
 
 
-def opensim_single_wrap_lengths(osim, P, S, quadrant, radius=0.02, length=0.1):
-    """OpenSim's length of the two-point path P → S (ground) over a WrapCylinder on ground (its only wrap): each
-    point on a body of a free joint, moved by its translation coordinates."""
+def opensim_lengths(osim, P, S, surface):
+    """OpenSim's length of the two-point path P → S (ground) over the wrap object ``surface`` on ground, the path's
+    only wrap: each point on a body of a free joint, moved by its translation coordinates."""
     model = osim.Model()
     bodies = []
     for k in (1, 2):
@@ -188,18 +188,14 @@ def opensim_single_wrap_lengths(osim, P, S, quadrant, radius=0.02, length=0.1):
         model.addBody(body)
         model.addJoint(osim.FreeJoint(f"j{k}", model.getGround(), body))
         bodies.append(body)
-    cylinder = osim.WrapCylinder()
-    cylinder.setName("cylinder")
-    cylinder.set_radius(radius)
-    cylinder.set_length(length)
-    cylinder.set_quadrant(quadrant)
-    model.getGround().addWrapObject(cylinder)
+    surface.setName("surface")
+    model.getGround().addWrapObject(surface)
     actuator = osim.PathActuator()
     actuator.setName("path")
     for k, body in enumerate(bodies):
         actuator.addNewPathPoint(f"p{k}", body, osim.Vec3(0))
     model.addForce(actuator)
-    actuator.updGeometryPath().addPathWrap(cylinder)
+    actuator.updGeometryPath().addPathWrap(surface)
     state = model.initSystem()
     coordinates = model.getCoordinateSet()
     lengths = []
@@ -212,6 +208,14 @@ def opensim_single_wrap_lengths(osim, P, S, quadrant, radius=0.02, length=0.1):
     return np.array(lengths)
 
 
+def opensim_cylinder(osim, quadrant, radius=0.02, length=0.1):
+    cylinder = osim.WrapCylinder()
+    cylinder.set_radius(radius)
+    cylinder.set_length(length)
+    cylinder.set_quadrant(quadrant)
+    return cylinder
+
+
 @pytest.mark.parametrize("quadrant", ["all", "x", "-x", "y", "-y"])
 def test_single_wrap_cylinder_is_opensims(quadrant):
     """A cylinder that is a path's only wrap, against OpenSim 4.6's WrapCylinder run here over 200 random segments:
@@ -219,7 +223,7 @@ def test_single_wrap_cylinder_is_opensims(quadrant):
     quadrant; with one, up to 0.17 m where OpenSim's long way round takes a full turn more)."""
     osim = pytest.importorskip("opensim")
     P, S = random_segments(200, seed=len(quadrant) + ord(quadrant[-1]))
-    theirs = opensim_single_wrap_lengths(osim, P, S, quadrant)
+    theirs = opensim_lengths(osim, P, S, opensim_cylinder(osim, quadrant))
     ours = wrap_cylinder(P, S, 0.02, 0.1, QUADRANT_SIDES[quadrant], single_wrap=True)
     assert np.array_equal(ours.active, theirs > np.linalg.norm(S - P, axis=1) + 1e-12)
     assert 30 < ours.active.sum() < 200
@@ -250,6 +254,26 @@ def test_single_wrap_gradient_matches_central_differences(quadrant):
     assert np.max(np.array(errors)[:, smooth]) < 2e-8
     straight = (P - w.t1)[smooth] / np.linalg.norm((P - w.t1)[smooth], axis=1, keepdims=True)
     assert np.max(np.abs(w.d_first[smooth] - straight)) > 1e-3
+
+
+def test_ellipsoid_quadrant_follows_opensims_fan_weight():
+    """An ellipsoid with quadrant z against OpenSim 4.6's WrapEllipsoid over 300 random segments: where its plane's
+    point c₁ falls on the wrong side, OpenSim flips it and pulls it toward the plane z = 0 by its fan weight. With
+    that, the median error is 3 µm and the 95th percentile 0.55 mm (5.7 mm without the pull; the tail is OpenSim's
+    far-side retry, not reproduced)."""
+    osim = pytest.importorskip("opensim")
+    rng = np.random.default_rng(5)
+    dimensions = (0.035, 0.02, 0.025)
+    P = rng.normal(size=(300, 3)) * 0.06
+    S = -P + rng.normal(size=(300, 3)) * 0.03
+    ellipsoid = osim.WrapEllipsoid()
+    ellipsoid.set_dimensions(osim.Vec3(*dimensions))
+    ellipsoid.set_quadrant("z")
+    theirs = opensim_lengths(osim, P, S, ellipsoid)
+    ours = wrap_ellipsoid(P, S, dimensions, QUADRANT_SIDES["z"])
+    errors = np.abs(ours.length - theirs)[ours.active]
+    assert ours.active.sum() > 150
+    assert np.median(errors) < 1e-5 and np.percentile(errors, 95) < 1e-3
 
 
 def test_single_wrap_path_is_never_shorter_than_the_geodesic():

@@ -26,7 +26,12 @@ the path as points fixed in the surface's link at their current place: the part 
 length to L but nothing to ``∂L/∂q``, exact since L is a minimum over the tangent points (envelope
 theorem, :mod:`~pipeline.musculoskeletal.wrapping`); so the generalised force ``−(∂L/∂q)ᵀ F`` of
 Eq. 3.28–3.34 holds with T₁, T₂ among the moving points, and the surface's link takes the reaction
-``F (u_in − u_out)`` at each of them.
+``F (u_in − u_out)`` at each of them. A cylinder that is a path's only wrap takes OpenSim's single-wrap
+tangent points, where L is not a minimum: its gradient then also has ``Δ_Pᵀ (∂P/∂q − ∂P̄/∂q) + Δ_Sᵀ (∂S/∂q −
+∂S̄/∂q)``, Δ the wrap's ∂L/∂P, ∂L/∂S less the straight parts' unit vectors and P̄, S̄ the points of the
+surface's link where the segment's ends P, S are (:meth:`MusclePaths._off_envelope`), so that ``−∂L/∂q``
+stays the generalised direction and moment arms stay ``−∂L/∂θ`` (OpenSim's ``computeMomentArm`` leaves that
+part out: 0.154 mm on arm26's BRA, ``docs/osim_import.md``).
 
 Everything is vectorised over frames: the kinematics of a whole motion is
 known before the per-frame optimisation starts. The muscles whose points are all
