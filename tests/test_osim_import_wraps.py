@@ -174,6 +174,33 @@ def test_shoulder_ellipsoid_matches_opensim_over_the_shoulder_range(imported):
         assert np.max(np.abs(paths.moment_arms(q, joint, kin)[:, 0] - expected[:, 1 + k])) < 5e-4, joint
 
 
+def test_trilong_matches_opensim_below_45_degrees_of_elevation(imported):
+    """TRIlong's three wraps, shoulder −85…40°, elbow 0–130°, against OpenSim 4.6 run here: length within 1e-7 m
+    and moment arms within 1e-5 m (measured 1.1e-8 and 8.8e-7 m). Above 45° its two shoulder wraps act on one
+    segment and OpenSim's getLength adds its straight parts to stale tangent points (docs/osim_import.md): up
+    to 4.4 mm there, not reproduced."""
+    osim = pytest.importorskip("opensim")
+    om = osim.Model(str(ARM))
+    state = om.initSystem()
+    coordinates = [om.getCoordinateSet().get(c) for c in ("r_shoulder_elev", "r_elbow_flex")]
+    grid = np.radians([(s, e) for s in range(-85, 41, 5) for e in (0, 65, 130)])
+    path = om.getMuscles().get("TRIlong").getGeometryPath()
+    expected = []
+    for values in grid:
+        for c, v in zip(coordinates, values):
+            c.setValue(state, v)
+        om.realizePosition(state)
+        expected.append([path.getLength(state)] + [path.computeMomentArm(state, c) for c in coordinates])
+    expected = np.array(expected)
+    model = load_model(imported / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset(["TRIlong"]))
+    q = model.q_from_joint_angles({"r_shoulder_elev": grid[:, 0], "r_elbow_flex": grid[:, 1]})
+    kin = paths.kinematics(q)
+    assert np.max(np.abs(kin.length[:, 0] - expected[:, 0])) < 1e-7
+    for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
+        assert np.max(np.abs(paths.moment_arms(q, joint, kin)[:, 0] - expected[:, 1 + k])) < 1e-5, joint
+
+
 def test_committed_wrapped_arm26_muscle_set_is_what_the_command_writes(imported):
     """robots/arm26/muscles_wrapped.toml (robots/arm26/README.md gives the command; its URDF is arm26.urdf's)."""
     assert (ROBOTS / "arm26" / "muscles_wrapped.toml").read_text() == (imported / "muscles.toml").read_text()
