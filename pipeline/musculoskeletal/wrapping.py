@@ -65,14 +65,15 @@ the straight segment cuts the ellipsoid (both intersections between P and S), as
 
 Derivatives. L is a minimum over the tangent points on the surface, so (envelope theorem) its gradient
 with respect to P and S is the unit vector along the straight part: ``∂L/∂P = (P − T₁)/|P − T₁|``,
-``∂L/∂S = (S − T₂)/|S − T₂|``. OpenSim's single-wrap length is not stationary in its tangent points: its gradient
-is taken by complex steps through the construction (exact to rounding), and differs from the straight parts'
-directions (:meth:`pipeline.musculoskeletal.paths.MusclePaths._off_envelope` adds the difference); for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
+``∂L/∂S = (S − T₂)/|S − T₂|``; for the whole path (:mod:`pipeline.musculoskeletal.paths`) the tangent
 points are moving points held fixed in the surface's link at their current place (their sliding on the
-surface changes L only at second order). Where the wrap is inactive the result holds the straight
-segment (``length = |S − P|``, t1 = P, t2 = S). On an ellipsoid L is a minimum only within the plane,
-which moves with P and S: the same gradient then neglects the plane's turning, an error of the order of
-1 % of the unit vector (``tests/test_wrapping.py``; 0.04 mm median in arm26's shoulder moment arms).
+surface changes L only at second order). OpenSim's single-wrap length on a cylinder is not stationary in its
+tangent points: its gradient is taken by complex steps through the construction (exact to rounding), and
+differs from the straight parts' directions (``MusclePaths._off_envelope`` adds the difference). Where the
+wrap is inactive the result holds the straight segment (``length = |S − P|``, t1 = P, t2 = S). On an
+ellipsoid L is a minimum only within the plane, which moves with P and S: the same gradient then neglects the
+plane's turning, an error of the order of 1 % of the unit vector (``tests/test_wrapping.py``; 0.04 mm
+median in arm26's shoulder moment arms).
 
 Drawing. :func:`cylinder_arc`, :func:`sphere_arc` and :func:`ellipsoid_arc` sample the part on the surface of a
 wrapped segment (the helix, the great circle, the elliptic arc in OpenSim's plane) from T₁ to T₂, for the scene
@@ -188,10 +189,20 @@ def wrap_cylinder(P: np.ndarray, S: np.ndarray, radius: float, length: float,
     z1, z2 = P[:, 2] + dz * a1 / H, P[:, 2] + dz * (a1 + R * theta) / H
     t1 = np.stack([R * np.cos(b1), R * np.sin(b1), z1], axis=1)
     t2 = np.stack([R * np.cos(b2), R * np.sin(b2), z2], axis=1)
-    # OpenSim applies the end rule to its tangent points before its tangency iterations
-    first, second, _ = _single_wrap_tangents(P, S, R, quadrant)
-    active = outside & _within_ends(first[:, 2].real, second[:, 2].real, length) & \
-        _cylinder_activity(P, S, R, quadrant)
+    # OpenSim applies the end rule to its tangent points before its tangency iterations: without a quadrant, the
+    # geodesic's in the cross-section at P's and S's heights, slid onto the apex plane
+    # (they stay within |Δz| of the ends' heights: only frames that may reach beyond the cylinder's ends are slid)
+    if quadrant is None or quadrant[0] == 2:
+        within = np.ones(len(P), dtype=bool)
+        f = np.flatnonzero(np.maximum(np.abs(P[:, 2]), np.abs(S[:, 2])) + np.abs(dz) > 0.5 * float(length))
+        first = np.stack([t1[f, 0], t1[f, 1], P[f, 2]], axis=1)
+        second = np.stack([t2[f, 0], t2[f, 1], S[f, 2]], axis=1)
+        _slide_onto_apex_plane(P[f], S[f], rho1[f], rho2[f], first, second, R, np.zeros(len(f), dtype=bool))
+        within[f] = _within_ends(first[:, 2], second[:, 2], length)
+    else:
+        first, second, _ = _single_wrap_tangents(P, S, R, quadrant)
+        within = _within_ends(first[:, 2].real, second[:, 2].real, length)
+    active = outside & within & _cylinder_activity(P, S, R, quadrant)
     return _segment(P, S, active, t1, t2, np.hypot(R * theta, dz * R * theta / H))
 
 
@@ -226,6 +237,8 @@ def _direction(v):
 
 def _angle(y, x):
     """atan2(y, x) [rad], extended to complex y, x to first order in their imaginary parts."""
+    if not (np.iscomplexobj(y) or np.iscomplexobj(x)):
+        return np.arctan2(y, x)
     r2 = (x.real**2 + y.real**2)
     return np.arctan2(y.real, x.real) + 1j * (x.real * np.imag(y) - y.real * np.imag(x)) / np.where(r2 > 0, r2, 1.0)
 
@@ -282,6 +295,15 @@ def _single_wrap_tangents(P, S, R, quadrant):
     if quadrant is not None and quadrant[0] != 2:
         p11, p22 = P * np.array([0.0, 0.0, 1.0]), S * np.array([0.0, 0.0, 1.0])
         long = (((t1 - P) + (t2 - S)) * ((t1 - p11) + (t2 - p22))).sum(axis=1).real < 0.0
+    _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far)
+    turn = b2 - b1
+    turn = turn - 2 * np.pi * np.round(turn.real / (2 * np.pi))             # T₁ to T₂ about +z, in [−π, π]
+    return t1, t2, np.where(long, 2 * np.pi - turn, np.where(turn.real >= 0, 1.0, -1.0) * turn)
+
+
+def _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far):
+    """Steps 2–3 of :func:`_single_wrap_tangents`: the heights of the tangent points t1, t2 (f, 3; changed in place)
+    slid onto the plane of P, S and the apex; ρ₁, ρ₂ the distances of P and S from the axis, ``far`` (f,) bool."""
     M = P + (rho1 / (rho1 + rho2))[:, None] * (S - P)
     axis_point = M * np.array([0.0, 0.0, 1.0])
     normal = _direction(np.cross(_direction(P - axis_point), _direction(S - axis_point)))
@@ -295,9 +317,6 @@ def _single_wrap_tangents(P, S, R, quadrant):
         z = -(offset + plane[:, 0] * t[:, 0] + plane[:, 1] * t[:, 1]) / np.where(crossing, plane[:, 2], 1.0)
         slide = crossing & (np.abs((z - t[:, 2]).real) <= 10.0) & ((z - other).real ** 2 < (own - other).real ** 2)
         t[:, 2] = np.where(slide, z, t[:, 2])
-    turn = b2 - b1
-    turn = turn - 2 * np.pi * np.round(turn.real / (2 * np.pi))             # T₁ to T₂ about +z, in [−π, π]
-    return t1, t2, np.where(long, 2 * np.pi - turn, np.where(turn.real >= 0, 1.0, -1.0) * turn)
 
 
 COMPLEX_STEP = 1e-30
