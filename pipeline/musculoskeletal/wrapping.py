@@ -200,7 +200,7 @@ def wrap_cylinder(P: np.ndarray, S: np.ndarray, radius: float, length: float,
         _slide_onto_apex_plane(P[f], S[f], rho1[f], rho2[f], first, second, R, np.zeros(len(f), dtype=bool))
         within[f] = _within_ends(first[:, 2], second[:, 2], length)
     else:
-        first, second, _ = _single_wrap_tangents(P, S, R, quadrant)
+        first, second, *_ = _single_wrap_tangents(P, S, R, quadrant)
         within = _within_ends(first[:, 2].real, second[:, 2].real, length)
     active = outside & within & _cylinder_activity(P, S, R, quadrant)
     return _segment(P, S, active, t1, t2, np.hypot(R * theta, dz * R * theta / H))
@@ -245,7 +245,8 @@ def _angle(y, x):
 
 def _single_wrap_tangents(P, S, R, quadrant):
     """OpenSim's WrapCylinder::wrapLine up to ``_make_spiral_path``, in the cylinder's frame, for P, S (f, 3) outside
-    the cylinder: the tangent points T₁, T₂ (f, 3) and the turn θ (f,) [rad] about the axis between them. For a path
+    the cylinder: the tangent points T₁, T₂ (f, 3), the turn θ (f,) [rad] about the axis between them, and the
+    sine of :func:`_slide_onto_apex_plane`. For a path
     with one wrap (GeometryPath sets ``WrapResult.singleWrap`` when the path has one PathWrap) they are OpenSim's:
     ``_make_spiral_path`` then skips ``_adjust_tangent_point``; for several, OpenSim's end rule is applied to them.
 
@@ -274,6 +275,7 @@ def _single_wrap_tangents(P, S, R, quadrant):
     if quadrant is None or quadrant[0] == 2:
         pairs = [("a", "a"), ("a", "b"), ("b", "a"), ("b", "b")]
         best = np.argmax([np.cos((first[i] - second[j]).real) for i, j in pairs], axis=0)   # the first of equals
+        sense = np.choose(best, [0.0, 1.0, -1.0, 0.0])                # (a, b) turns positively, (b, a) negatively
         b1 = np.choose(best, [first[i] for i, _ in pairs])
         b2 = np.choose(best, [second[j] for _, j in pairs])
         far = np.zeros(len(P), dtype=bool)
@@ -290,23 +292,32 @@ def _single_wrap_tangents(P, S, R, quadrant):
         far = np.where(~on1a & ~on1b & ~on2a & ~on2b, True, np.where(ba, ~closer, closer))
         b1 = np.where(ba, first["b"], first["a"])
         b2 = np.where(ba, second["a"], second["b"])
+        sense = np.where(ba, -1.0, 1.0)
     t1 = np.stack([R * np.cos(b1), R * np.sin(b1), P[:, 2]], axis=1)
     t2 = np.stack([R * np.cos(b2), R * np.sin(b2), S[:, 2]], axis=1)
     if quadrant is not None and quadrant[0] != 2:
         p11, p22 = P * np.array([0.0, 0.0, 1.0]), S * np.array([0.0, 0.0, 1.0])
         long = (((t1 - P) + (t2 - S)) * ((t1 - p11) + (t2 - p22))).sum(axis=1).real < 0.0
-    _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far)
+    sine = _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far)
     turn = b2 - b1
     turn = turn - 2 * np.pi * np.round(turn.real / (2 * np.pi))             # T₁ to T₂ about +z, in [−π, π]
-    return t1, t2, np.where(long, 2 * np.pi - turn, np.where(turn.real >= 0, 1.0, -1.0) * turn)
+    # |turn| as OpenSim's, its sign taken from the pair's sense where it has one (so that it does not flip with
+    # the rounding of a turn of ±π, where the pair changes: the derivative would)
+    along = np.mod((sense * (b2 - b1)).real, 2 * np.pi)
+    size = np.where(sense != 0, sense * (b2 - b1) - (sense * (b2 - b1)).real + along,
+                    np.where(turn.real >= 0, 1.0, -1.0) * turn)
+    return t1, t2, np.where(long, 2 * np.pi - turn, size), sine
 
 
 def _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far):
     """Steps 2–3 of :func:`_single_wrap_tangents`: the heights of the tangent points t1, t2 (f, 3; changed in place)
-    slid onto the plane of P, S and the apex; ρ₁, ρ₂ the distances of P and S from the axis, ``far`` (f,) bool."""
+    slid onto the plane of P, S and the apex; ρ₁, ρ₂ the distances of P and S from the axis, ``far`` (f,) bool.
+    Returns (f,) the sine of the angle P, S make at the axis point, which fixes the apex's side (0 when the
+    segment passes through the axis: there the apex, and so the heights, turn about P → S within 1e-8 of it)."""
     M = P + (rho1 / (rho1 + rho2))[:, None] * (S - P)
     axis_point = M * np.array([0.0, 0.0, 1.0])
-    normal = _direction(np.cross(_direction(P - axis_point), _direction(S - axis_point)))
+    across = np.cross(_direction(P - axis_point), _direction(S - axis_point))
+    normal = _direction(across)
     vertical = _direction(np.cross(np.array([0.0, 0.0, 1.0]), normal))
     near_plus = _norm(M - (axis_point + R * vertical)).real < _norm(M - (axis_point - R * vertical)).real
     apex = axis_point + R * np.where(near_plus != far, 1.0, -1.0)[:, None] * vertical
@@ -317,6 +328,14 @@ def _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far):
         z = -(offset + plane[:, 0] * t[:, 0] + plane[:, 1] * t[:, 1]) / np.where(crossing, plane[:, 2], 1.0)
         slide = crossing & (np.abs((z - t[:, 2]).real) <= 10.0) & ((z - other).real ** 2 < (own - other).real ** 2)
         t[:, 2] = np.where(slide, z, t[:, 2])
+    return _norm(across).real
+
+
+DEGENERATE_APEX = 1e-7
+"""Below this sine (:func:`_slide_onto_apex_plane`) the single-wrap gradient is the straight parts' directions: the
+segment then passes within 1e-7 of the axis, where OpenSim's heights turn with the apex over an elbow angle of
+1e-7° (BRA at −1.953°), changing L by under 1e-9 m with a derivative of up to 24 m (its exact value there would
+stall an integrator); it is where the wrap changes side, and its moment arm jumps anyway."""
 
 
 COMPLEX_STEP = 1e-30
@@ -333,15 +352,16 @@ def _single_wrap_cylinder(P, S, R, length, quadrant):
     steps = 1j * COMPLEX_STEP * np.eye(6)
     Ps = (P[None] + steps[:, None, :3]).reshape(-1, 3)
     Ss = (S[None] + steps[:, None, 3:]).reshape(-1, 3)
-    t1, t2, theta = _single_wrap_tangents(Ps, Ss, R, quadrant)
+    t1, t2, theta, sine = _single_wrap_tangents(Ps, Ss, R, quadrant)
     L = _norm(Ps - t1) + np.sqrt((R * theta) ** 2 + (t2[:, 2] - t1[:, 2]) ** 2) + _norm(Ss - t2)
     gradient = (L.imag / COMPLEX_STEP).reshape(6, n).T                          # (n, 6): ∂L/∂P, ∂L/∂S
     t1, t2, theta = t1[:n].real, t2[:n].real, theta[:n].real
     active = outside & _within_ends(t1[:, 2], t2[:, 2], length) & _cylinder_activity(P, S, R, quadrant)
     segment = _segment(P, S, active, t1, t2, np.hypot(R * theta, t2[:, 2] - t1[:, 2]))
+    exact = active & (sine[:n] >= DEGENERATE_APEX)
     return WrappedSegment(segment.active, segment.length, segment.surface_length, segment.t1, segment.t2,
-                          np.where(active[:, None], gradient[:, :3], segment.d_first),
-                          np.where(active[:, None], gradient[:, 3:], segment.d_last))
+                          np.where(exact[:, None], gradient[:, :3], segment.d_first),
+                          np.where(exact[:, None], gradient[:, 3:], segment.d_last))
 
 
 def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
