@@ -3,16 +3,18 @@ muscles_wrapped.toml (import-osim without --drop-wrap: cylinders TRI and TRIlong
 BIClonghh) against OpenSim 4.6's Manager on arm26.osim as it is; 1 s from the default state, constant excitation 0.5
 on all six muscles, Thelen2003's elastic tendons (issue 15).
 
-The issue's aim (1e-3 rad, 0.1 mm) is not met with every wrap: brachialis (BRA) wraps the TRI cylinder (quadrant
-"all"), where our path (the exact geodesic) is 0.024 mm shorter than OpenSim's and its elbow moment arm 0.21 mm
-(1.4 %) smaller near 0° (OpenSim's WrapCylinder places a single wrap's tangent points without its tangency
-iterations: docs/osim_import.md). The excitation starts the arm from a near balance of flexors and extensors, so
-that 1.4 % is some 20 % of the small net elbow moment: the elbow extends 0.21° in the first 25 ms against OpenSim's
-0.17°. Below −2° of elbow flexion (outside the coordinate's 0–130°, which the forward run does not clamp) BRA's
-path passes to the cylinder's other side in both models, its moment arm jumping from +15.4 to −19.9 mm: BRA
-becomes an extensor and throws the elbow to −30° within 60 ms. Reached with the small lead above, the jump turns
-it into 0.12 rad at 0.117 s; the two runs then settle towards the same motion (2e-4 rad at 1 s). With BRA's wrap
-left out on both sides (the three other wrap objects active), the aim is met: 6e-4 rad over the second.
+The issue's aim (1e-3 rad, 0.1 mm) is not met with every wrap, through brachialis (BRA) over the TRI cylinder
+(quadrant "all"), its only wrap. Its path is OpenSim's to 1e-12 m (the single-wrap tangent points of WrapCylinder,
+docs/osim_import.md), but its moment arm is −∂L/∂θ of that length, while OpenSim's dynamics applies the tension
+along its tangent points held fixed on the cylinder (what its computeMomentArm gives): 0.154 mm (1 %) more near 0°.
+The excitation starts the arm from a near balance of flexors and extensors, so that 1 % is a large part of the
+small net elbow moment. Below −1.95° of elbow flexion (outside the coordinate's 0–130°, which the forward run does
+not clamp) BRA's path passes to the cylinder's other side in both models, its moment arm jumping from +15.3 to
+−19.9 mm: BRA becomes an extensor and throws the elbow to −30° within 60 ms. Reached with the small lead above, the
+jump turns it into 0.09 rad at 0.12 s (0.12 rad with the geodesic before); the runs then settle towards the same
+motion. Measured with OpenSim's fixed tangent points as the force's direction instead (not −∂L/∂q): 4.1e-3 rad at
+most. With BRA's wrap left out on both sides (the three other wrap objects active), the aim is met: 6e-4 rad over
+the second.
 """
 
 import dataclasses
@@ -118,8 +120,9 @@ def brachialis_unwrapped():
 
 
 def test_brachialis_passes_to_the_other_side_of_the_tri_cylinder_at_the_same_elbow_angle():
-    """Below about −2° of elbow flexion BRA's moment arm jumps from +15.4 to −19.9 mm in both models, at angles
-    within 0.01° of each other; above, ours is 0.21 mm smaller (OpenSim's tangent points, module docstring)."""
+    """Below about −2° of elbow flexion BRA's moment arm jumps from +15.3 to −19.9 mm in both models, between the same
+    two angles of a 0.01° grid; above, ours (−∂L/∂θ of OpenSim's length) is 0.166 mm smaller than OpenSim's
+    computeMomentArm (its tangent points held fixed, module docstring)."""
     osim = pytest.importorskip("opensim")
     model = opensim_model(osim)
     state = model.initSystem()
@@ -138,28 +141,28 @@ def test_brachialis_passes_to_the_other_side_of_the_tri_cylinder_at_the_same_elb
     assert np.array_equal(arms > 0.0, theirs > 0.0)                     # the jump between the same two angles
     assert np.min(arms) < -0.019 and np.max(arms) > 0.015               # [m]
     above = arms > 0.0
-    assert np.max(np.abs(arms[above] - theirs[above])) == pytest.approx(2.2e-4, abs=2e-5)   # [m]
+    assert np.max(np.abs(arms[above] - theirs[above])) == pytest.approx(1.66e-4, abs=1e-5)  # [m]
 
 
 def test_wrapped_arm26_initial_fibers_differ_from_opensims_by_the_path_length_differences(wrapped):
-    """Equilibrium from the same state: the fibers take up the path length differences at 0° (BRA 0.024 mm,
-    BIClong 0.004 mm, the others below 1e-9 m)."""
+    """Equilibrium from the same state: the fibers take up the path length differences at 0° (BIClong 0.004 mm, the
+    others below 1e-9 m: BRA's path is OpenSim's since its single wrap is)."""
     _, fibers = wrapped
-    assert np.all(fibers[0, [0, 1, 2, 4]] < 1e-9)                       # [m]: TRIlong, TRIlat, TRImed, BICshort
-    assert fibers[0, 3] < 1e-5 and fibers[0, 5] < 3e-5                  # [m]: BIClong, BRA
+    assert np.all(fibers[0, [0, 1, 2, 4, 5]] < 1e-9)                    # [m]: TRIlong, TRIlat, TRImed, BICshort, BRA
+    assert fibers[0, 3] < 1e-5                                          # [m]: BIClong
 
 
 def test_wrapped_arm26_follows_opensims_motion_through_the_brachialis_jump(wrapped):
-    """Measured: 0.042 rad (shoulder) and 0.124 rad (elbow) at most, at 0.115 s, where the elbow passes −2°; 2.3e-3
-    and 1.1e-3 rad at 0.5 s, 2.0e-4 and 2.3e-4 at 1 s; fibers 2.5 mm at most (BRA), 0.05 mm at 0.5 s, 0.011 mm at
-    1 s. The tolerances keep the measured motion, BRA's jump into hyperextension included (the elbow reaches −38°,
-    0.67 rad), with margins of 20–75 % (2–3× at 1 s); the aim's 1e-3 rad fails by the 0.21 mm of BRA's moment
-    arm (module docstring)."""
+    """Measured: 0.031 rad (shoulder) and 0.092 rad (elbow) at most, at 0.115–0.12 s, where the elbow passes −1.95°;
+    1.7e-3 and 2.7e-4 rad at 0.5 s, 4.4e-5 and 6.1e-4 at 1 s; fibers 1.8 mm at most (BRA), 0.049 mm at 0.5 s, 0.012
+    mm at 1 s. The tolerances keep the measured motion, BRA's jump into hyperextension included (the elbow reaches
+    −38°, 0.67 rad), with margins of 20–60 % (2× at 1 s); the aim's 1e-3 rad fails by the 0.154 mm between BRA's
+    moment arm and OpenSim's force direction (module docstring)."""
     angles, fibers = wrapped
     half, end = np.searchsorted(TIMES, 0.5), len(TIMES) - 1
-    assert np.all(np.max(angles, axis=0) < [0.06, 0.15])                # [rad]: shoulder, elbow
-    assert np.all(angles[half] < 4e-3) and np.all(angles[end] < 5e-4)   # [rad]
-    assert np.max(fibers) < 4e-3 and np.max(fibers[half]) < 1e-4 and np.max(fibers[end]) < 3e-5     # [m]
+    assert np.all(np.max(angles, axis=0) < [0.04, 0.11])                # [rad]: shoulder, elbow
+    assert np.all(angles[half] < [2.5e-3, 5e-4]) and np.all(angles[end] < [1e-4, 1.2e-3])    # [rad]
+    assert np.max(fibers) < 2.5e-3 and np.max(fibers[half]) < 7e-5 and np.max(fibers[end]) < 2.5e-5     # [m]
 
 
 def test_without_the_brachialis_wrap_arm26_angles_follow_opensim_within_1e_3_rad(brachialis_unwrapped):

@@ -108,6 +108,20 @@ def test_single_wrap_moment_arms_are_minus_the_derivative_of_opensims_length(imp
     assert inconsistency == pytest.approx(1.54e-4, abs=5e-6)
 
 
+def test_brachialis_changes_side_of_the_tri_cylinder_once():
+    """Elbow −1.9531…−1.9529° in 1e-8° steps, where BRA's segment passes the cylinder's axis and its single wrap
+    changes side: the moment arm changes sign once, from −19.85 to +15.27 mm, and stays within 0.7 mm of those
+    (measured 0.17 mm; OpenSim's apex plane is degenerate there, and the exact derivative of its heights reached
+    24 m and changed sign 11 times)."""
+    model = load_model(ROBOTS / "arm26" / "arm26.urdf")
+    paths = MusclePaths(model, load_muscle_set(ROBOTS / "arm26" / "muscles_wrapped.toml").subset(["BRA"]))
+    degrees = np.linspace(-1.9531, -1.9529, 20001)
+    q = model.q_from_joint_angles({"r_shoulder_elev": np.zeros(len(degrees)), "r_elbow_flex": np.radians(degrees)})
+    arms = paths.moment_arms(q, "r_elbow_flex")[:, 0]
+    assert np.count_nonzero(np.diff(np.sign(arms))) == 1
+    assert -0.0205 < arms.min() and arms.max() < 0.0160                   # [m]
+
+
 def test_trilong_length_has_no_step_where_the_glenoid_cylinder_starts_wrapping():
     """Shoulder 46.3–47.3° in 0.001° steps (elbow 0°): OpenSim's end rule applies to its tangent points before
     its tangency iterations, so no step there (ours had 1.94 mm at 46.81° from applying it to the geodesic's);
