@@ -26,8 +26,14 @@ the path as points fixed in the surface's link at their current place: the part 
 length to L but nothing to ``∂L/∂q``, exact since L is a minimum over the tangent points (envelope
 theorem, :mod:`~pipeline.musculoskeletal.wrapping`); so the generalised force ``−(∂L/∂q)ᵀ F`` of
 Eq. 3.28–3.34 holds with T₁, T₂ among the moving points, and the surface's link takes the reaction
-``F (u_in − u_out)`` at each of them. A torus wrap's length changes also with the turning of OpenSim's cylinder
-with the points either side: that part of its gradient is added to their weights (:func:`_add_surface_turning`).
+``F (u_in − u_out)`` at each of them. A wrap whose length is not a
+minimum over its tangent points (a torus: OpenSim's cylinder turns with the points either side; a cylinder that is a
+path's only wrap: OpenSim's single-wrap tangent points) has a gradient beyond the straight parts' unit vectors: that
+part, ``Δ_Pᵀ (∂P/∂q − ∂P̄/∂q) + Δ_Sᵀ (∂S/∂q − ∂S̄/∂q)`` (Δ the wrap's ∂L/∂P, ∂L/∂S less the unit vectors, P̄, S̄ the
+points of the surface's link where P and S are), is added to the weights of the points either side and taken from
+the surface's link (:func:`_add_off_envelope`), so that ``−∂L/∂q`` stays the generalised direction and moment arms
+stay ``−∂L/∂θ`` (OpenSim's ``computeMomentArm`` leaves that part out: 0.154 mm on arm26's BRA,
+``docs/osim_import.md``).
 
 Everything is vectorised over frames: the kinematics of a whole motion is
 known before the per-frame optimisation starts. The muscles whose points are all
@@ -149,12 +155,13 @@ class _BoundSurface:
         t = np.clip(((centre - P) * d).sum(axis=-1) / np.maximum((d * d).sum(axis=-1), 1e-300), 0.0, 1.0)
         return np.linalg.norm(P + t[..., None] * d - centre, axis=-1) < reach
 
-    def wrap(self, P, S):
+    def wrap(self, P, S, single_wrap: bool = False):
         """:func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`, ``wrap_sphere``, ``wrap_ellipsoid`` or
-        ``wrap_torus`` of local P, S (f, 3)."""
+        ``wrap_torus`` of local P, S (f, 3); ``single_wrap``: the surface is the path's only wrap (OpenSim's
+        WrapCylinder then skips its tangency iterations)."""
         s = self.surface
         if s.kind == "cylinder":
-            return wrap_cylinder(P, S, s.radius, s.length, QUADRANT_SIDES[s.quadrant])
+            return wrap_cylinder(P, S, s.radius, s.length, QUADRANT_SIDES[s.quadrant], single_wrap)
         if s.kind == "ellipsoid":
             return wrap_ellipsoid(P, S, s.dimensions, QUADRANT_SIDES[s.quadrant])
         if s.kind == "torus":
@@ -229,19 +236,21 @@ def _neighbour_index(nodes: list, i: int, step: int) -> np.ndarray:
     return index
 
 
-def _add_surface_turning(nodes: list, bound, centre, axes, n1, settled: bool) -> None:
-    """A torus wrap's length also changes with the turning of OpenSim's cylinder with the path's points either
-    side of it (:func:`~pipeline.musculoskeletal.wrapping.wrap_torus`: its ``d_first``, ``d_last`` hold it): the
-    part of ∂L/∂P, ∂L/∂S beyond the unit vectors along the straight parts is added to those points' weights, and
-    taken from the surface's link at the same places (the turning follows P and S relative to the surface), at the
-    frames where the wrap is in use. The wrap computed when ``n1`` was made is used again unless the path's wraps
-    were ``settled`` together (then it is recomputed from the points either side as they now are)."""
+def _add_off_envelope(nodes: list, bound, centre, axes, n1, settled: bool, single_wrap: bool) -> None:
+    """The part of a wrap's ∂L/∂P, ∂L/∂S beyond the unit vectors along the straight parts either side, where its
+    length is not a minimum over its tangent points: a torus's (OpenSim's cylinder turns with P and S,
+    :func:`~pipeline.musculoskeletal.wrapping.wrap_torus`) and a cylinder's that is its path's only wrap (OpenSim's
+    single-wrap tangent points, :func:`~pipeline.musculoskeletal.wrapping.wrap_cylinder`); their ``d_first``,
+    ``d_last`` hold it. It is added to the weights of the points either side and taken from the surface's link at
+    the same places (the length depends on P and S relative to the surface), at the frames where the wrap is in use.
+    The wrap computed when ``n1`` was made is used again unless the path's wraps were ``settled`` together (then it
+    is recomputed from the points either side as they now are)."""
     i = nodes.index(n1)
     before, after = _neighbour_index(nodes, i, -1), _neighbour_index(nodes, i + 1, +1)
     local_P, local_S = (np.einsum("fij,fi->fj", axes, _neighbour(nodes, i + (step > 0), step) - centre)
                         for step in (-1, +1))
     if settled:
-        seg = bound.wrap(local_P, local_S)
+        seg = bound.wrap(local_P, local_S, single_wrap)
     else:
         made, rows = n1.wrapped
         seg = WrappedSegment(*(getattr(made, f.name)[rows] for f in fields(WrappedSegment)))
@@ -526,6 +535,7 @@ class MusclePaths:
             nodes = [_Node(r[:, j], jac[k] if jac[k].ndim == 2 else jac[k][frames]) for j, k in enumerate(idx)]
             node_of = dict(zip(idx, nodes))                           # path point → node
             pairs = []                                                 # (surface, centre, axes, T₁, T₂)
+            single_wrap = len(self._wraps[m]) == 1
             for bound, point_range in self._wraps[m]:
                 first, last = (0, len(pattern) - 1) if point_range is None else (point_range[0] - 1,
                                                                                   point_range[1] - 1)
@@ -536,8 +546,9 @@ class MusclePaths:
                 if not every:
                     centre, axes = centre[frames], axes[frames]
                 span = (nodes.index(node_of[inside[0]]), nodes.index(node_of[inside[-1]]))
-                pairs += self._place_wrap(nodes, span, bound, centre, axes)
-            if len(pairs) > 1:
+                pairs += self._place_wrap(nodes, span, bound, centre, axes, single_wrap)
+            settled = not single_wrap and len(pairs) > 1      # one wrap: each frame's pair is final once placed
+            if settled:
                 self._settle(nodes, pairs)
             r = np.stack([n.position for n in nodes], axis=1)           # (f, nodes, 3)
             straight = np.array([n.surface_after is None for n in nodes[:-1]])
@@ -550,8 +561,8 @@ class MusclePaths:
             for k, n in enumerate(nodes):
                 n.weight = weights[:, k]
             for bound, centre, axes, n1, _ in pairs:
-                if bound.surface.kind == "torus":
-                    _add_surface_turning(nodes, bound, centre, axes, n1, settled=len(pairs) > 1)
+                if bound.surface.kind == "torus" or (single_wrap and bound.surface.kind == "cylinder"):
+                    _add_off_envelope(nodes, bound, centre, axes, n1, settled, single_wrap)
             for n in sorted((n for n in nodes if n.fallback is not None), key=lambda n: -n.order):
                 n.fallback.weight = n.fallback.weight + np.where(n.use[:, None], 0.0, n.weight)
                 n.weight = np.where(n.use[:, None], n.weight, 0.0)
@@ -569,12 +580,13 @@ class MusclePaths:
         return [m], length[:, None], gradient[:, None], [points], [arcs]
 
     @staticmethod
-    def _place_wrap(nodes: list[_Node], span: tuple[int, int], bound: _BoundSurface, centre, axes) -> list:
+    def _place_wrap(nodes: list[_Node], span: tuple[int, int], bound: _BoundSurface, centre, axes,
+                    single_wrap: bool = False) -> list:
         """Wrap ``bound`` (its centre (f, 3) and axes (f, 3, 3) at the frames) over the first straight segment
         between ``nodes[span[0]]`` and ``nodes[span[1]]`` that it touches at each frame (all candidate segments
-        in one call): its two tangent points are inserted after that segment's first node (standing on that node
-        at the frames where the wrap touches no segment there). Returns the new pairs (surface, centre, axes,
-        T₁, T₂), at most one per candidate segment."""
+        in one call; ``single_wrap`` as :meth:`_BoundSurface.wrap`'s): its two tangent points are inserted after
+        that segment's first node (standing on that node at the frames where the wrap touches no segment there).
+        Returns the new pairs (surface, centre, axes, T₁, T₂), at most one per candidate segment."""
         candidates = [i for i in range(*span) if nodes[i].surface_after is None]
         P = np.stack([nodes[i].position for i in candidates])          # (segments, f, 3)
         S = np.stack([nodes[i + 1].position for i in candidates])
@@ -587,7 +599,7 @@ class MusclePaths:
             P, S, near = P[reached], S[reached], near[reached]
         n_c, n_f = near.shape
         seg = bound.wrap(np.einsum("cfi,fij->cfj", P - centre, axes).reshape(-1, 3),
-                         np.einsum("cfi,fij->cfj", S - centre, axes).reshape(-1, 3))
+                         np.einsum("cfi,fij->cfj", S - centre, axes).reshape(-1, 3), single_wrap)
         usable = seg.active.reshape(n_c, n_f) & near & (np.linalg.norm(S - P, axis=2) > 1e-12)
         use = usable & (np.cumsum(usable, axis=0) == 1)                # the first segment it touches
         pairs = []
