@@ -137,7 +137,8 @@ class WrappedSegment:
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
-    """|v| along the last axis (np.linalg.norm's arithmetic, without its overhead on a few rows)."""
+    """|v| along the last axis (np.linalg.norm's arithmetic, without its overhead on a few rows), analytic in v
+    (real or complex: :func:`_single_wrap_cylinder`'s complex step)."""
     return np.sqrt((v * v).sum(axis=-1))
 
 
@@ -149,9 +150,9 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    """v / |v| along the last axis (0 where v = 0)."""
+    """v / |v| along the last axis (0 where v = 0), analytic in v as :func:`_norm`."""
     norm = _norm(v)[..., None]
-    return v / np.where(norm > 0, norm, 1.0)
+    return v / np.where(norm.real > 0, norm, 1.0)
 
 
 def _segment(P, S, active, t1, t2, surface_length) -> WrappedSegment:
@@ -260,17 +261,6 @@ def _side(x, sign):
     return np.where(x >= 0, 1.0, -1.0) == sign
 
 
-def _norm(v):
-    """|v| along the last axis, analytic in v (real or complex: :func:`_single_wrap_cylinder`'s complex step)."""
-    return np.sqrt((v * v).sum(axis=-1))
-
-
-def _direction(v):
-    """v / |v| along the last axis (0 where v = 0), analytic in v as :func:`_norm`."""
-    norm = _norm(v)[..., None]
-    return v / np.where(norm.real > 0, norm, 1.0)
-
-
 def _angle(y, x):
     """atan2(y, x) [rad], extended to complex y, x to first order in their imaginary parts."""
     if not (np.iscomplexobj(y) or np.iscomplexobj(x)):
@@ -352,12 +342,12 @@ def _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far):
     segment passes through the axis: there the apex, and so the heights, turn about P → S within 1e-8 of it)."""
     M = P + (rho1 / (rho1 + rho2))[:, None] * (S - P)
     axis_point = M * np.array([0.0, 0.0, 1.0])
-    across = np.cross(_direction(P - axis_point), _direction(S - axis_point))
-    normal = _direction(across)
-    vertical = _direction(np.cross(np.array([0.0, 0.0, 1.0]), normal))
+    across = np.cross(_unit(P - axis_point), _unit(S - axis_point))
+    normal = _unit(across)
+    vertical = _unit(np.cross(np.array([0.0, 0.0, 1.0]), normal))
     near_plus = _norm(M - (axis_point + R * vertical)).real < _norm(M - (axis_point - R * vertical)).real
     apex = axis_point + R * np.where(near_plus != far, 1.0, -1.0)[:, None] * vertical
-    plane = _direction(np.cross(_direction(P - apex), _direction(S - apex)))
+    plane = _unit(np.cross(_unit(P - apex), _unit(S - apex)))
     offset = -(P * plane).sum(axis=1)
     for t, own, other in ((t1, P[:, 2], S[:, 2]), (t2, S[:, 2], P[:, 2])):
         crossing = np.abs(20.0 * plane[:, 2].real) >= 1e-5              # OpenSim's segment ±10 m along the axis
