@@ -138,8 +138,9 @@ class WrappedSegment:
 
 def _norm(v: np.ndarray) -> np.ndarray:
     """|v| along the last axis (np.linalg.norm's arithmetic, without its overhead on a few rows), analytic in v
-    (real or complex: :func:`_single_wrap_cylinder`'s complex step)."""
-    return np.sqrt((v * v).sum(axis=-1))
+    (real or complex: :func:`_single_wrap_cylinder`'s complex step; einsum: 2.2× faster than (v * v).sum(axis=-1)
+    on (12000, 3))."""
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -342,12 +343,12 @@ def _slide_onto_apex_plane(P, S, rho1, rho2, t1, t2, R, far):
     segment passes through the axis: there the apex, and so the heights, turn about P → S within 1e-8 of it)."""
     M = P + (rho1 / (rho1 + rho2))[:, None] * (S - P)
     axis_point = M * np.array([0.0, 0.0, 1.0])
-    across = np.cross(_unit(P - axis_point), _unit(S - axis_point))
+    across = _cross(_unit(P - axis_point), _unit(S - axis_point))
     normal = _unit(across)
-    vertical = _unit(np.cross(np.array([0.0, 0.0, 1.0]), normal))
+    vertical = _unit(_cross(np.array([0.0, 0.0, 1.0]), normal))
     near_plus = _norm(M - (axis_point + R * vertical)).real < _norm(M - (axis_point - R * vertical)).real
     apex = axis_point + R * np.where(near_plus != far, 1.0, -1.0)[:, None] * vertical
-    plane = _unit(np.cross(_unit(P - apex), _unit(S - apex)))
+    plane = _unit(_cross(_unit(P - apex), _unit(S - apex)))
     offset = -(P * plane).sum(axis=1)
     for t, own, other in ((t1, P[:, 2], S[:, 2]), (t2, S[:, 2], P[:, 2])):
         crossing = np.abs(20.0 * plane[:, 2].real) >= 1e-5              # OpenSim's segment ±10 m along the axis
@@ -372,22 +373,26 @@ exact to rounding (no difference is taken)."""
 def _single_wrap_cylinder(P, S, R, length, quadrant):
     """:func:`wrap_cylinder` with ``single_wrap``: OpenSim's tangent points and length (:func:`_single_wrap_tangents`)
     and the gradient of that length, which is not stationary in the tangent points (so not the straight parts'
-    directions), by complex steps of :data:`COMPLEX_STEP` in each coordinate of P and S, evaluated together."""
-    n = len(P)
+    directions), by complex steps of :data:`COMPLEX_STEP` in each coordinate of P and S, evaluated together at the
+    frames where the wrap is active (elsewhere the straight segment's)."""
     outside = (np.hypot(P[:, 0], P[:, 1]) > R) & (np.hypot(S[:, 0], S[:, 1]) > R)
-    steps = 1j * COMPLEX_STEP * np.eye(6)
-    Ps = (P[None] + steps[:, None, :3]).reshape(-1, 3)
-    Ss = (S[None] + steps[:, None, 3:]).reshape(-1, 3)
-    t1, t2, theta, sine = _single_wrap_tangents(Ps, Ss, R, quadrant)
-    L = _norm(Ps - t1) + np.sqrt((R * theta) ** 2 + (t2[:, 2] - t1[:, 2]) ** 2) + _norm(Ss - t2)
-    gradient = (L.imag / COMPLEX_STEP).reshape(6, n).T                          # (n, 6): ∂L/∂P, ∂L/∂S
-    t1, t2, theta = t1[:n].real, t2[:n].real, theta[:n].real
+    t1, t2, theta, sine = _single_wrap_tangents(P, S, R, quadrant)
     active = outside & _within_ends(t1[:, 2], t2[:, 2], length) & _cylinder_activity(P, S, R, quadrant)
     segment = _segment(P, S, active, t1, t2, np.hypot(R * theta, t2[:, 2] - t1[:, 2]))
-    exact = active & (sine[:n] >= DEGENERATE_APEX)
+    exact = np.flatnonzero(active & (sine >= DEGENERATE_APEX))
+    d_first, d_last = segment.d_first, segment.d_last
+    if len(exact):
+        n = len(exact)
+        steps = 1j * COMPLEX_STEP * np.eye(6)
+        Ps = (P[exact][None] + steps[:, None, :3]).reshape(-1, 3)
+        Ss = (S[exact][None] + steps[:, None, 3:]).reshape(-1, 3)
+        c1, c2, c_theta, _ = _single_wrap_tangents(Ps, Ss, R, quadrant)
+        L = _norm(Ps - c1) + np.sqrt((R * c_theta) ** 2 + (c2[:, 2] - c1[:, 2]) ** 2) + _norm(Ss - c2)
+        gradient = (L.imag / COMPLEX_STEP).reshape(6, n).T                      # (n, 6): ∂L/∂P, ∂L/∂S
+        d_first, d_last = d_first.copy(), d_last.copy()
+        d_first[exact], d_last[exact] = gradient[:, :3], gradient[:, 3:]
     return WrappedSegment(segment.active, segment.length, segment.surface_length, segment.t1, segment.t2,
-                          np.where(exact[:, None], gradient[:, :3], segment.d_first),
-                          np.where(exact[:, None], gradient[:, 3:], segment.d_last))
+                          d_first, d_last)
 
 
 def wrap_sphere(P: np.ndarray, S: np.ndarray, radius: float,
@@ -771,7 +776,7 @@ def wrap_torus(P: np.ndarray, S: np.ndarray, inner_radius: float, outer_radius: 
     out = _segment(P, S, found & seg.active, c + np.einsum("fji,fj->fi", E, seg.t1),
                    c + np.einsum("fji,fj->fi", E, seg.t2), seg.surface_length)
     z = np.array([0.0, 0.0, 1.0])
-    turning = -((out.d_first * np.cross(z, P)).sum(axis=1) + (out.d_last * np.cross(z, S)).sum(axis=1))
+    turning = -((out.d_first * _cross(z, P)).sum(axis=1) + (out.d_last * _cross(z, S)).sum(axis=1))
     dP, dS = _placement_angle_gradient(P, S, a, t, 2.0 * R)
     on = out.active[:, None]
     return replace(out, d_first=np.where(on, out.d_first + turning[:, None] * dP, out.d_first),
