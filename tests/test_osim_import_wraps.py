@@ -163,29 +163,39 @@ def test_inactive_wrap_object_is_left_out_with_a_note(tmp_path):
     assert "BRA: wrap over TRI left out (inactive in the model)" in limb.notes
 
 
-def test_shoulder_ellipsoid_matches_opensim_over_the_shoulder_range(imported):
-    """BIClong over its humeral-head ellipsoid (quadrant −y), shoulder −85…180°, elbow 0–130°, against OpenSim
-    4.6 run here: length within 0.1 mm, shoulder and elbow moment arms within 0.5 mm."""
+JOINTS = ("r_shoulder_elev", "r_elbow_flex")
+
+
+def ours_and_opensims(imported, muscle, grid):
+    """(our lengths and moment arms about :data:`JOINTS`, OpenSim's: getLength and computeMomentArm), (n, 3) each
+    [m], of ``muscle`` at the (shoulder, elbow) angles ``grid`` (n, 2) [rad]; OpenSim 4.6 run here on arm26.osim."""
     osim = pytest.importorskip("opensim")
     om = osim.Model(str(ARM))
     state = om.initSystem()
-    coordinates = [om.getCoordinateSet().get(c) for c in ("r_shoulder_elev", "r_elbow_flex")]
-    grid = np.radians([(s, e) for s in range(-85, 181, 5) for e in (0, 65, 130)])
-    path = om.getMuscles().get("BIClong").getGeometryPath()
+    coordinates = [om.getCoordinateSet().get(c) for c in JOINTS]
+    path = om.getMuscles().get(muscle).getGeometryPath()
     expected = []
     for values in grid:
         for c, v in zip(coordinates, values):
             c.setValue(state, v)
         om.realizePosition(state)
         expected.append([path.getLength(state)] + [path.computeMomentArm(state, c) for c in coordinates])
-    expected = np.array(expected)
     model = load_model(imported / "arm26.urdf")
-    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset(["BIClong"]))
-    q = model.q_from_joint_angles({"r_shoulder_elev": grid[:, 0], "r_elbow_flex": grid[:, 1]})
+    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset([muscle]))
+    q = model.q_from_joint_angles({JOINTS[0]: grid[:, 0], JOINTS[1]: grid[:, 1]})
     kin = paths.kinematics(q)
-    assert np.max(np.abs(kin.length[:, 0] - expected[:, 0])) < 1e-4
-    for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
-        assert np.max(np.abs(paths.moment_arms(q, joint, kin)[:, 0] - expected[:, 1 + k])) < 5e-4, joint
+    ours = np.column_stack([kin.length[:, 0]] + [paths.moment_arms(q, joint, kin)[:, 0] for joint in JOINTS])
+    return ours, np.array(expected)
+
+
+def test_shoulder_ellipsoid_matches_opensim_over_the_shoulder_range(imported):
+    """BIClong over its humeral-head ellipsoid (quadrant −y), shoulder −85…180°, elbow 0–130°, against OpenSim
+    4.6 run here: length within 0.1 mm, shoulder and elbow moment arms within 0.5 mm."""
+    grid = np.radians([(s, e) for s in range(-85, 181, 5) for e in (0, 65, 130)])
+    ours, opensim = ours_and_opensims(imported, "BIClong", grid)
+    assert np.max(np.abs(ours[:, 0] - opensim[:, 0])) < 1e-4
+    for k, joint in enumerate(JOINTS):
+        assert np.max(np.abs(ours[:, 1 + k] - opensim[:, 1 + k])) < 5e-4, joint
 
 
 def test_trilong_matches_opensim_below_45_degrees_of_elevation(imported):
@@ -193,26 +203,11 @@ def test_trilong_matches_opensim_below_45_degrees_of_elevation(imported):
     and moment arms within 1e-5 m (measured 1.1e-8 and 8.8e-7 m). Above 45° its two shoulder wraps act on one
     segment and OpenSim's getLength adds its straight parts to stale tangent points (docs/osim_import.md): up
     to 4.4 mm there, not reproduced."""
-    osim = pytest.importorskip("opensim")
-    om = osim.Model(str(ARM))
-    state = om.initSystem()
-    coordinates = [om.getCoordinateSet().get(c) for c in ("r_shoulder_elev", "r_elbow_flex")]
     grid = np.radians([(s, e) for s in range(-85, 41, 5) for e in (0, 65, 130)])
-    path = om.getMuscles().get("TRIlong").getGeometryPath()
-    expected = []
-    for values in grid:
-        for c, v in zip(coordinates, values):
-            c.setValue(state, v)
-        om.realizePosition(state)
-        expected.append([path.getLength(state)] + [path.computeMomentArm(state, c) for c in coordinates])
-    expected = np.array(expected)
-    model = load_model(imported / "arm26.urdf")
-    paths = MusclePaths(model, load_muscle_set(imported / "muscles.toml").subset(["TRIlong"]))
-    q = model.q_from_joint_angles({"r_shoulder_elev": grid[:, 0], "r_elbow_flex": grid[:, 1]})
-    kin = paths.kinematics(q)
-    assert np.max(np.abs(kin.length[:, 0] - expected[:, 0])) < 1e-7
-    for k, joint in enumerate(("r_shoulder_elev", "r_elbow_flex")):
-        assert np.max(np.abs(paths.moment_arms(q, joint, kin)[:, 0] - expected[:, 1 + k])) < 1e-5, joint
+    ours, opensim = ours_and_opensims(imported, "TRIlong", grid)
+    assert np.max(np.abs(ours[:, 0] - opensim[:, 0])) < 1e-7
+    for k, joint in enumerate(JOINTS):
+        assert np.max(np.abs(ours[:, 1 + k] - opensim[:, 1 + k])) < 1e-5, joint
 
 
 def test_committed_wrapped_arm26_muscle_set_is_what_the_command_writes(imported):
