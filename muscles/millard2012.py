@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from muscles.arguments import ArgumentError, real
+from muscles.thelen2003 import fiber_length, minimum_fiber_length, pennation_angle
 
 ROOT_EPS = math.sqrt(np.finfo(float).eps)
 """√ε: below this gap two tangent slopes count as parallel, as in OpenSim's corner construction."""
@@ -125,11 +126,14 @@ class QuinticBezierCurve:
 
     Attributes:
         x_points, y_points: (n_segments, 6) control points; x_points[j, 5] == x_points[j + 1, 0].
+        end_slopes: dy/dx at the first and the last point (the tangent lines beyond the domain), as given to the
+            corners (not recomputed from the control points, which would add rounding to a flat end).
         name: what the curve is (used in argument errors).
     """
 
     x_points: np.ndarray
     y_points: np.ndarray
+    end_slopes: tuple[float, float]
     name: str
 
     def __post_init__(self):
@@ -154,12 +158,6 @@ class QuinticBezierCurve:
     def domain(self) -> tuple[float, float]:
         """(x_first, x_last): where the curve is Bézier; linear beyond."""
         return float(self.x_points[0, 0]), float(self.x_points[-1, 5])
-
-    def _end_slopes(self) -> tuple[float, float]:
-        """dy/dx at the two ends (the tangent lines the curve continues along)."""
-        first = (self.y_points[0, 1] - self.y_points[0, 0]) / (self.x_points[0, 1] - self.x_points[0, 0])
-        last = (self.y_points[-1, 5] - self.y_points[-1, 4]) / (self.x_points[-1, 5] - self.x_points[-1, 4])
-        return float(first), float(last)
 
     # ---------------------------------------------------------------- x → (segment, u)
     def _locate(self, x: np.ndarray):
@@ -193,7 +191,7 @@ class QuinticBezierCurve:
         x = self._argument(x, check, "value")
         seg, u = self._locate(x)
         inside = _horner(self._ay[seg], u)
-        (lo, hi), (s_lo, s_hi) = self.domain, self._end_slopes()
+        (lo, hi), (s_lo, s_hi) = self.domain, self.end_slopes
         y_lo, y_hi = self.y_points[0, 0], self.y_points[-1, 5]
         return np.where(x < lo, y_lo + s_lo * (x - lo), np.where(x > hi, y_hi + s_hi * (x - hi), inside))
 
@@ -204,7 +202,7 @@ class QuinticBezierCurve:
         x = self._argument(x, check, "derivative")
         seg, u = self._locate(x)
         dx, dy = _horner(self._dax[seg], u), _horner(self._day[seg], u)
-        (lo, hi), (s_lo, s_hi) = self.domain, self._end_slopes()
+        (lo, hi), (s_lo, s_hi) = self.domain, self.end_slopes
         if order == 1:
             return np.where(x < lo, s_lo, np.where(x > hi, s_hi, dy / dx))
         ddx, ddy = _horner(self._ddax[seg], u), _horner(self._dday[seg], u)
@@ -216,7 +214,7 @@ class QuinticBezierCurve:
         x = self._argument(x, check, "integral")
         seg, u = self._locate(x)
         inside = self._area_before[seg] + _horner(self._area[seg], u)
-        (lo, hi), (s_lo, s_hi) = self.domain, self._end_slopes()
+        (lo, hi), (s_lo, s_hi) = self.domain, self.end_slopes
         y_lo, y_hi = self.y_points[0, 0], self.y_points[-1, 5]
         total = self._area_before[-1] + self._area[-1].sum()
         d_lo, d_hi = x - lo, x - hi
@@ -224,9 +222,12 @@ class QuinticBezierCurve:
                         np.where(x > hi, total + y_hi * d_hi + 0.5 * s_hi * d_hi * d_hi, inside))
 
 
-def _curve(points, name: str) -> QuinticBezierCurve:
-    """The curve of the corners ``points`` [(xs, ys), ...]."""
-    return QuinticBezierCurve(np.array([p[0] for p in points]), np.array([p[1] for p in points]), name)
+def _curve(knots, curviness_scaled, name: str, builder: str) -> QuinticBezierCurve:
+    """The chain of corners through ``knots`` [(x, y, dy/dx), ...] (one curviness, or one per corner)."""
+    c = np.broadcast_to(curviness_scaled, (len(knots) - 1,))
+    points = [corner_control_points(*a, *b, ck, builder) for a, b, ck in zip(knots[:-1], knots[1:], c)]
+    return QuinticBezierCurve(np.array([p[0] for p in points]), np.array([p[1] for p in points]),
+                              (float(knots[0][2]), float(knots[-1][2])), name)
 
 
 def _check(builder: str, name: str, value: float, ok: bool, requirement: str) -> float:
@@ -275,7 +276,7 @@ def active_force_length_curve(min_norm_active_fiber_length: float = 0.4441,
     top = (1.0, 1.0, 0.0)
     falling = ((1.0 + delta) + 0.5 * (x3 - (1.0 + delta)), 0.5, -1.0 / ((x3 - delta) - (1.0 + delta)))
     knots = [(x0, y_min, 0.0), steep, shallow, top, falling, (x3, y_min, 0.0)]
-    return _curve([corner_control_points(*a, *b, c, f) for a, b in zip(knots[:-1], knots[1:])], "active_force_length")
+    return _curve(knots, c, "active_force_length", f)
 
 
 def force_velocity_curve(concentric_slope_at_vmax: float = 0.0, concentric_slope_near_vmax: float = 0.25,
@@ -308,10 +309,7 @@ def force_velocity_curve(concentric_slope_at_vmax: float = 0.0, concentric_slope
     near_c = (-0.9, 0.05 * (snc + sc), snc)
     near_e = (0.9, fe - 0.05 * (sne + se), sne)
     iso = (0.0, 1.0, siso)
-    return _curve([corner_control_points(-1.0, 0.0, sc, *near_c, cc, f),
-                   corner_control_points(*near_c, *iso, cc, f),
-                   corner_control_points(*iso, *near_e, ce, f),
-                   corner_control_points(*near_e, 1.0, fe, se, ce, f)], "force_velocity")
+    return _curve([(-1.0, 0.0, sc), near_c, iso, near_e, (1.0, fe, se)], [cc, cc, ce, ce], "force_velocity", f)
 
 
 def _all_or_none(builder: str, given: dict[str, float | None]) -> bool:
@@ -351,8 +349,7 @@ def fiber_force_length_curve(strain_at_zero_force: float = 0.0, strain_at_one_no
     x0, x1 = 1.0 + e0, 1.0 + e1
     delta = min(0.1 / k1, 0.1 * (x1 - x0))
     low = (x0 + delta, k_low * 0.5 * delta, k_low)
-    return _curve([corner_control_points(x0, 0.0, 0.0, *low, c, f),
-                   corner_control_points(*low, x1, 1.0, k1, c, f)], "fiber_force_length")
+    return _curve([(x0, 0.0, 0.0), low, (x1, 1.0, k1)], c, "fiber_force_length", f)
 
 
 def tendon_force_length_curve(strain_at_one_norm_force: float = 0.049,
@@ -388,5 +385,157 @@ def tendon_force_length_curve(strain_at_one_norm_force: float = 0.049,
     slope_half = 0.5 * f_toe / (x_half - x_foot)
     x_mid = x_foot + 0.5 * (x_half - x_foot)
     middle = (x_mid, slope_half * (x_mid - x_foot), slope_half)
-    return _curve([corner_control_points(1.0, 0.0, 0.0, *middle, c, f),
-                   corner_control_points(*middle, x_toe, f_toe, k_iso, c, f)], "tendon_force_length")
+    return _curve([(1.0, 0.0, 0.0), middle, (x_toe, f_toe, k_iso)], c, "tendon_force_length", f)
+
+
+# --------------------------------------------------------------------------- the muscle
+
+@dataclass(frozen=True, eq=False)
+class Millard2012Curves:
+    """The four curves one Millard2012EquilibriumMuscle uses, after OpenSim's adjustments
+    (:func:`millard2012_curves`)."""
+
+    active_force_length: QuinticBezierCurve
+    force_velocity: QuinticBezierCurve
+    fiber_force_length: QuinticBezierCurve
+    tendon_force_length: QuinticBezierCurve
+
+
+MAXIMUM_PENNATION_ANGLE = math.acos(0.1)
+"""OpenSim 4.6's default maximum_pennation_angle of a Millard2012EquilibriumMuscle [rad]."""
+
+MIN_NONZERO_DAMPING = 0.001
+"""A fiber_damping below this is OpenSim's undamped ("classic Hill") model; at or above it, the damped one."""
+
+
+def millard2012_curves(active_force_length: dict | None = None, force_velocity: dict | None = None,
+                       fiber_force_length: dict | None = None, tendon_force_length: dict | None = None, *,
+                       fiber_damping: float = 0.1, ignore_tendon_compliance: bool = False) -> Millard2012Curves:
+    """The curves of a Millard2012EquilibriumMuscle from its curves' properties (dicts of OpenSim's property names;
+    None or missing keys: OpenSim 4.6's defaults), adjusted as OpenSim adjusts them when the muscle is finalised:
+
+    - damped model (fiber_damping >= 0.001) or rigid tendon: the active force–length minimum_value becomes 0 and
+      the force–velocity slopes at ±V_max become 0 (the defaults are 0 already);
+    - undamped model with an elastic tendon: minimum_value is raised to 0.1 and each slope at V_max to half its
+      slope near V_max, where they are below (the equilibrium equation needs f_L > 0 and an invertible f_V).
+    """
+    active = dict(active_force_length or {})
+    velocity = dict(force_velocity or {})
+    undamped_elastic = fiber_damping < MIN_NONZERO_DAMPING and not ignore_tendon_compliance
+    fields = {"concentric": ("concentric_slope_at_vmax", "concentric_slope_near_vmax", 0.25),
+              "eccentric": ("eccentric_slope_at_vmax", "eccentric_slope_near_vmax", 0.15)}
+    if undamped_elastic:
+        active["minimum_value"] = max(active.get("minimum_value", 0.1), 0.1)
+        for at, near, near_default in fields.values():
+            velocity[at] = max(velocity.get(at, 0.0), 0.5 * velocity.get(near, near_default))
+    else:
+        active["minimum_value"] = 0.0
+        for at, _, _ in fields.values():
+            velocity[at] = 0.0
+    return Millard2012Curves(active_force_length_curve(**active), force_velocity_curve(**velocity),
+                             fiber_force_length_curve(**(fiber_force_length or {})),
+                             tendon_force_length_curve(**(tendon_force_length or {})))
+
+
+@dataclass(frozen=True, eq=False)
+class Millard2012Arrays:
+    """Millard2012EquilibriumMuscles with rigid tendons, stacked as ``(n_muscles,)`` arrays: the five muscle
+    parameters (as in :class:`muscles.hill.MuscleArrays`: F0 [N], L0 [m], Ldot0 = V_max·L0 [m/s], tendon_length =
+    LT_slack [m], pennation α0 [rad]), maximum_pennation_angle [rad], minimum_activation [-], and each muscle's
+    :class:`Millard2012Curves`. The pennation model is OpenSim's fixed-width one (as Thelen2003's:
+    :func:`muscles.thelen2003.fiber_length`, :func:`muscles.thelen2003.pennation_angle`)."""
+
+    F0: np.ndarray
+    L0: np.ndarray
+    Ldot0: np.ndarray
+    tendon_length: np.ndarray
+    pennation: np.ndarray
+    maximum_pennation_angle: np.ndarray
+    minimum_activation: np.ndarray
+    curves: tuple[Millard2012Curves, ...]
+
+    def _each(self, curve: str, x) -> np.ndarray:
+        """The muscles' ``curve`` at normalised arguments x ``(..., n_muscles)``, column k by muscle k's curve."""
+        x = np.asarray(x, dtype=float)
+        out = np.empty(np.broadcast_shapes(x.shape, self.F0.shape))
+        x = np.broadcast_to(x, out.shape)
+        for k, c in enumerate(self.curves):
+            out[..., k] = getattr(c, curve).value(x[..., k], check=False)
+        return out
+
+    def minimum_fiber_length(self) -> np.ndarray:
+        """L_min [m]: the larger of min_norm_active_fiber_length·L0 and the pennation model's shortest fiber
+        (OpenSim's ``getMinimumFiberLength``); the fiber produces no active force at or below it."""
+        active = np.array([c.active_force_length.domain[0] for c in self.curves]) * self.L0
+        return np.maximum(active, minimum_fiber_length(self.L0, self.pennation, self.maximum_pennation_angle))
+
+    def fiber_length(self, path_length):
+        """L [m] (fixed-width pennation, rigid tendon) from path lengths ``(..., n_muscles)`` [m]."""
+        return fiber_length(path_length, self.tendon_length, self.L0, self.pennation, self.maximum_pennation_angle)
+
+    def pennation_angle(self, L):
+        """α [rad] at fiber lengths ``L`` [m]."""
+        return pennation_angle(L, self.L0, self.pennation, self.maximum_pennation_angle)
+
+    def active_force(self, L, Ldot):
+        """``F0·f_L(L/L0)·f_V(L̇/Ldot0)`` [N], the active fiber force at full activation, at fiber lengths ``L``
+        [m] and rates ``Ldot`` [m/s]; 0 at or below L_min. Along the fiber."""
+        L = np.asarray(L, dtype=float)
+        force = self.F0 * self._each("active_force_length", L / self.L0) * self._each("force_velocity",
+                                                                                    np.asarray(Ldot) / self.Ldot0)
+        return np.where(L > self.minimum_fiber_length(), force, 0.0)
+
+    def passive_force(self, L):
+        """Passive elastic fiber force ``F0·f_PE(L/L0)`` [N] at fiber lengths ``L`` [m] (no damping)."""
+        return self.F0 * self._each("fiber_force_length", np.asarray(L, dtype=float) / self.L0)
+
+    def fiber_energy(self, L):
+        """Energy stored in the passive fiber [J] at fiber lengths ``L`` [m]: ``F0·L0·∫ f_PE dl̃``
+        (OpenSim's fiber potential energy)."""
+        L = np.asarray(L, dtype=float)
+        out = np.empty(np.broadcast_shapes(L.shape, self.F0.shape))
+        x = np.broadcast_to(L / self.L0, out.shape)
+        for k, c in enumerate(self.curves):
+            out[..., k] = c.fiber_force_length.integral(x[..., k], check=False)
+        return self.F0 * self.L0 * out
+
+    def _rigid_tendon_fiber(self, path_length, path_rate):
+        """(L [m], α [rad], L̇ [m/s]) of rigid-tendon fibers at path lengths and rates."""
+        L = self.fiber_length(path_length)
+        alpha = self.pennation_angle(L)
+        return L, alpha, np.asarray(path_rate, dtype=float) * np.cos(alpha)
+
+    def active_force_along_tendon(self, path_length, path_rate, activation=1.0):
+        """``a·F0·f_L·f_V·cos α`` [N] with a rigid tendon, from path lengths [m] and rates [m/s]
+        ``(..., n_muscles)``, a clamped to [minimum_activation, 1]: the active fiber force along the tendon."""
+        L, alpha, Ldot = self._rigid_tendon_fiber(path_length, path_rate)
+        a = np.clip(activation, self.minimum_activation, 1.0)
+        return a * self.active_force(L, Ldot) * np.cos(alpha)
+
+    def opensim_active_force_along_tendon(self, path_length, path_rate, activation=1.0):
+        """What OpenSim 4.6's ``Millard2012EquilibriumMuscle::calcInextensibleTendonActiveFiberForce`` returns
+        [N] (its static optimisation's muscle force at activation a): :meth:`active_force_along_tendon` except
+        that OpenSim evaluates the pennation angle at the *normalised* fiber length, ``cos(asin(L0 sin α0 /
+        (L/L0)))`` (its ``calcActiveFiberForceAlongTendon`` passes lceN to the pennation model), so for
+        L0 ≠ 1 m the projection differs from the fiber's own cos α; reproduced here for parity."""
+        L, _, Ldot = self._rigid_tendon_fiber(path_length, path_rate)
+        a = np.clip(activation, self.minimum_activation, 1.0)
+        alpha = self.pennation_angle(L / self.L0)
+        return a * self.active_force(L, Ldot) * np.cos(alpha)
+
+
+def millard2012_arrays(muscles, curves, maximum_pennation_angle=MAXIMUM_PENNATION_ANGLE, minimum_activation=0.01
+                       ) -> Millard2012Arrays:
+    """Stack Millard2012 muscles: ``muscles[k]`` (a :class:`muscles.parameters.MuscleParameters`) with
+    ``curves[k]`` (:class:`Millard2012Curves`); the angle [rad] and the floor [-] broadcast to every muscle."""
+    muscles, curves = list(muscles), tuple(curves)
+    if len(muscles) != len(curves):
+        raise ValueError(f"{len(muscles)} muscles but {len(curves)} Millard2012 curve sets")
+    n = len(muscles)
+
+    def col(name):
+        return np.array([float(getattr(m, name)) for m in muscles], dtype=float)
+
+    return Millard2012Arrays(col("F0"), col("L0"), col("Ldot0"), col("tendon_length"), col("pennation"),
+                             np.broadcast_to(np.asarray(maximum_pennation_angle, dtype=float), (n,)).copy(),
+                             np.broadcast_to(np.asarray(minimum_activation, dtype=float), (n,)).copy(), curves)

@@ -252,3 +252,95 @@ def test_optional_property_defaults_are_those_opensim_fills_in():
                                                    tendon.getNormForceAtToeEndInUse(), tendon.getCurvinessInUse())
     np.testing.assert_array_equal(explicit_passive.y_points, PASSIVE.y_points)
     np.testing.assert_array_equal(explicit_tendon.x_points, TENDON.x_points)
+
+
+# --------------------------------------------------------------------------- the muscle with a rigid tendon
+
+def test_damped_or_rigid_muscles_use_a_zero_floor_and_zero_end_slopes_and_undamped_elastic_ones_raise_them():
+    damped = mi.millard2012_curves(force_velocity={"concentric_slope_at_vmax": 0.1})
+    assert damped.active_force_length.value(0.2) == 0.0
+    assert damped.force_velocity.derivative(-1.0) == pytest.approx(0.0, abs=1e-12)
+    classic = mi.millard2012_curves(fiber_damping=0.0, active_force_length={"minimum_value": 0.05})
+    assert classic.active_force_length.value(0.2) == pytest.approx(0.1, abs=1e-15)
+    assert classic.force_velocity.derivative([-1.0, 1.0]) == pytest.approx([0.125, 0.075], rel=1e-12)
+    rigid = mi.millard2012_curves(fiber_damping=0.0, ignore_tendon_compliance=True)
+    assert rigid.active_force_length.value(0.2) == 0.0
+
+
+def arm_muscle(curves=None):
+    """One muscle as in :func:`opensim_millard_muscle`: F0 800 N, L0 0.1 m, LT_slack 0.2 m, α0 0.3 rad, V_max 10."""
+    from muscles.parameters import MuscleParameters
+    return mi.millard2012_arrays([MuscleParameters("m", 800.0, 0.1, 0.2, 0.3, Ldot0=1.0)],
+                                 [curves or mi.millard2012_curves()])
+
+
+@pytest.fixture(scope="module")
+def opensim_millard_muscle():
+    """One Millard2012EquilibriumMuscle (OpenSim 4.6's defaults) on a slider: (model, state, muscle)."""
+    osim = pytest.importorskip("opensim")
+    model = osim.Model()
+    body = osim.Body("b", 1.0, osim.Vec3(0), osim.Inertia(0.1))
+    model.addBody(body)
+    model.addJoint(osim.SliderJoint("slider", model.getGround(), body))
+    muscle = osim.Millard2012EquilibriumMuscle("m", 800.0, 0.1, 0.2, 0.3)
+    muscle.addNewPathPoint("origin", model.getGround(), osim.Vec3(0))
+    muscle.addNewPathPoint("insertion", body, osim.Vec3(0))
+    muscle.set_ignore_tendon_compliance(True)
+    model.addForce(muscle)
+    return model, model.initSystem(), muscle
+
+
+SLIDER_STATES = [(0.29, 0.0), (0.25, -0.3), (0.33, 0.6), (0.22, 1.5), (0.2446, 0.1), (0.24, 0.1), (0.36, -2.0),
+                 (0.4, 0.3), (0.27, -0.8)]
+"""(path length [m], lengthening speed [m/s]) over the short, optimal, long, shortening and lengthening fiber."""
+
+
+def at(model, state, x, xdot):
+    coordinate = model.getCoordinateSet().get(0)
+    coordinate.setValue(state, x)
+    coordinate.setSpeedValue(state, xdot)
+    model.realizeVelocity(state)
+
+
+def test_static_optimisation_force_equals_opensims_rigid_tendon_active_fiber_force(opensim_millard_muscle):
+    model, state, muscle = opensim_millard_muscle
+    ours = arm_muscle()
+    for x, xdot in SLIDER_STATES:
+        at(model, state, x, xdot)
+        mine = ours.opensim_active_force_along_tendon(muscle.getLength(state), muscle.getLengtheningSpeed(state))[0]
+        assert mine == pytest.approx(muscle.calcInextensibleTendonActiveFiberForce(state, 1.0), abs=1e-9), x
+
+
+def test_rigid_tendon_fiber_length_pennation_and_multipliers_equal_opensims(opensim_millard_muscle):
+    model, state, muscle = opensim_millard_muscle
+    ours = arm_muscle()
+    assert ours.minimum_fiber_length()[0] == pytest.approx(muscle.getMinimumFiberLength(), rel=1e-15)
+    for x, xdot in SLIDER_STATES:
+        at(model, state, x, xdot)
+        L = ours.fiber_length(muscle.getLength(state))[0]
+        if L <= ours.minimum_fiber_length()[0]:
+            continue                       # OpenSim clamps the fiber at L_min; no active force there
+        assert L == pytest.approx(muscle.getFiberLength(state), rel=1e-14)
+        alpha = ours.pennation_angle(L)[0]
+        assert alpha == pytest.approx(muscle.getPennationAngle(state), abs=1e-14)
+        expected = 800.0 * muscle.getActiveForceLengthMultiplier(state) * muscle.getForceVelocityMultiplier(state)
+        Ldot = muscle.getLengtheningSpeed(state) * math.cos(alpha)
+        assert ours.active_force(L, Ldot)[0] == pytest.approx(expected, abs=1e-9)
+        assert ours.passive_force(L)[0] == pytest.approx(800.0 * muscle.getPassiveForceMultiplier(state), abs=1e-9)
+
+
+def test_fiber_energy_is_f0_l0_times_the_passive_curves_integral():
+    ours = arm_muscle()
+    L = np.array([[0.09], [0.12], [0.17], [0.19]])
+    curve = ours.curves[0].fiber_force_length
+    assert ours.fiber_energy(L)[:, 0] == pytest.approx(800.0 * 0.1 * curve.integral(L[:, 0] / 0.1), rel=1e-15)
+    h = 1e-6
+    stiffness_work = (ours.fiber_energy(L + h) - ours.fiber_energy(L - h)) / (2 * h)
+    assert stiffness_work == pytest.approx(ours.passive_force(L), abs=1e-5)
+
+
+def test_active_force_along_tendon_scales_with_activation_above_the_floor():
+    ours = arm_muscle()
+    full = ours.active_force_along_tendon(0.29, 0.1)
+    assert ours.active_force_along_tendon(0.29, 0.1, 0.4) == pytest.approx(0.4 * full, rel=1e-15)
+    assert ours.active_force_along_tendon(0.29, 0.1, 0.0) == pytest.approx(0.01 * full, rel=1e-15)
