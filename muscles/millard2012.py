@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from muscles.arguments import ArgumentError, real
+from muscles.parameters import ParameterError
 from muscles.thelen2003 import fiber_length, minimum_fiber_length, pennation_angle
 
 ROOT_EPS = math.sqrt(np.finfo(float).eps)
@@ -539,3 +540,91 @@ def millard2012_arrays(muscles, curves, maximum_pennation_angle=MAXIMUM_PENNATIO
     return Millard2012Arrays(col("F0"), col("L0"), col("Ldot0"), col("tendon_length"), col("pennation"),
                              np.broadcast_to(np.asarray(maximum_pennation_angle, dtype=float), (n,)).copy(),
                              np.broadcast_to(np.asarray(minimum_activation, dtype=float), (n,)).copy(), curves)
+
+
+CURVE_PROPERTIES = {
+    "ActiveForceLengthCurve": ("min_norm_active_fiber_length", "transition_norm_fiber_length",
+                               "max_norm_active_fiber_length", "shallow_ascending_slope", "minimum_value"),
+    "ForceVelocityCurve": ("concentric_slope_at_vmax", "concentric_slope_near_vmax", "isometric_slope",
+                           "eccentric_slope_at_vmax", "eccentric_slope_near_vmax",
+                           "max_eccentric_velocity_force_multiplier", "concentric_curviness", "eccentric_curviness"),
+    "FiberForceLengthCurve": ("strain_at_zero_force", "strain_at_one_norm_force", "stiffness_at_low_force",
+                              "stiffness_at_one_norm_force", "curviness"),
+    "TendonForceLengthCurve": ("strain_at_one_norm_force", "stiffness_at_one_norm_force", "norm_force_at_toe_end",
+                               "curviness"),
+}
+"""The curves of a Millard2012EquilibriumMuscle and their properties, under OpenSim's names (the builders'
+keyword arguments: :func:`active_force_length_curve`, :func:`force_velocity_curve`,
+:func:`fiber_force_length_curve`, :func:`tendon_force_length_curve`)."""
+
+
+@dataclass(frozen=True)
+class Millard2012Parameters:
+    """The properties of OpenSim's Millard2012EquilibriumMuscle beyond the five of every muscle, under OpenSim's
+    names; the defaults are OpenSim 4.6's.
+
+    Attributes:
+        fiber_damping: β, the fiber damping [F0 per unit ṽ] (0.1); below 0.001 OpenSim uses its undamped model. It
+            decides how OpenSim adjusts the curves (:func:`millard2012_curves`); a rigid tendon has no damping force.
+        ignore_tendon_compliance: OpenSim's flag (False); with False and no damping the curves are adjusted for
+            the undamped elastic model. The tendon of the static optimisation is rigid either way.
+        maximum_pennation_angle: α_max [rad], in [0, π/2) (acos 0.1).
+        minimum_activation: the activation floor [-], in [0, 1) (0.01).
+        activation_time_constant, deactivation_time_constant: [s], > 0 (0.01, 0.04).
+        ActiveForceLengthCurve, ForceVelocityCurve, FiberForceLengthCurve, TendonForceLengthCurve: the properties
+            given for each curve, ``((name, value), ...)`` sorted by name (:data:`CURVE_PROPERTIES`); the rest are
+            OpenSim's defaults.
+    """
+
+    fiber_damping: float = 0.1
+    ignore_tendon_compliance: bool = False
+    maximum_pennation_angle: float = MAXIMUM_PENNATION_ANGLE
+    minimum_activation: float = 0.01
+    activation_time_constant: float = 0.01
+    deactivation_time_constant: float = 0.04
+    ActiveForceLengthCurve: tuple[tuple[str, float], ...] = ()
+    ForceVelocityCurve: tuple[tuple[str, float], ...] = ()
+    FiberForceLengthCurve: tuple[tuple[str, float], ...] = ()
+    TendonForceLengthCurve: tuple[tuple[str, float], ...] = ()
+
+    def curves(self) -> Millard2012Curves:
+        """The muscle's four curves, adjusted as OpenSim adjusts them (:func:`millard2012_curves`); raises
+        :class:`ArgumentError` naming the property that is out of bounds."""
+        return millard2012_curves(dict(self.ActiveForceLengthCurve), dict(self.ForceVelocityCurve),
+                                  dict(self.FiberForceLengthCurve), dict(self.TendonForceLengthCurve),
+                                  fiber_damping=self.fiber_damping,
+                                  ignore_tendon_compliance=self.ignore_tendon_compliance)
+
+    def validate(self, muscle: str) -> None:
+        """Raise :class:`~muscles.parameters.ParameterError`, naming ``muscle``, for a value outside its range."""
+        checks = (("fiber_damping", self.fiber_damping >= 0.0, "must be >= 0"),
+                  ("maximum_pennation_angle", 0.0 <= self.maximum_pennation_angle < math.pi / 2,
+                   "must lie in [0, pi/2) [rad]"),
+                  ("minimum_activation", 0.0 <= self.minimum_activation < 1.0, "must lie in [0, 1)"),
+                  ("activation_time_constant", self.activation_time_constant > 0.0, "must be > 0 [s]"),
+                  ("deactivation_time_constant", self.deactivation_time_constant > 0.0, "must be > 0 [s]"))
+        for name, ok, requirement in checks:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not math.isfinite(value) or not ok:
+                raise ParameterError(muscle, name, value, requirement)
+        for curve, names in CURVE_PROPERTIES.items():
+            unknown = [k for k, _ in getattr(self, curve) if k not in names]
+            if unknown:
+                raise ParameterError(muscle, f"{curve}.{unknown[0]}", None, "is not a property of " + curve +
+                                     " (" + ", ".join(names) + ")")
+        try:
+            self.curves()
+        except ArgumentError as exc:
+            curve = {"active_force_length_curve": "ActiveForceLengthCurve", "force_velocity_curve":
+                     "ForceVelocityCurve", "fiber_force_length_curve": "FiberForceLengthCurve",
+                     "tendon_force_length_curve": "TendonForceLengthCurve"}[exc.function.split(".")[-1]]
+            raise ParameterError(muscle, f"{curve}.{exc.argument}", exc.value, exc.requirement) from None
+
+
+def millard2012_parameter_arrays(muscles, parameters) -> Millard2012Arrays:
+    """Stack Millard2012 muscles: ``muscles[k]`` (:class:`muscles.parameters.MuscleParameters`) with
+    ``parameters[k]`` (:class:`Millard2012Parameters`)."""
+    parameters = list(parameters)
+    return millard2012_arrays(muscles, [p.curves() for p in parameters],
+                              [p.maximum_pennation_angle for p in parameters],
+                              [p.minimum_activation for p in parameters])

@@ -219,7 +219,8 @@ def muscle_inverse_dynamics(cs: ConstraintSet, kin: KinematicsResult, loads: Loa
         elastic = _elastic_tendon_frames(options, paths, kin.time, pk)
     if n_m and elastic is None:
         fibers = fiber_state(pk.length, pk.rate, pk.gradient, arrays, options.physiological,
-                             thelen=paths.muscle_set.thelen2003_arrays(), semantics=options.semantics)
+                             thelen=paths.muscle_set.thelen2003_arrays(), semantics=options.semantics,
+                             millard=paths.muscle_set.millard2012_arrays())
         g_pe = passive_generalized_force(fibers)
     else:
         fibers = no_fibers(n_f, model.n_q)

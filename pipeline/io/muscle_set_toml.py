@@ -73,6 +73,10 @@ def _muscle_table(m: MuscleDefinition) -> dict:
                                 for t in p.fiber_types]
     if m.thelen2003 is not None:
         table["thelen2003"] = {f.name: number(getattr(m.thelen2003, f.name)) for f in fields(m.thelen2003)}
+    if m.millard2012 is not None:
+        own = {f.name: getattr(m.millard2012, f.name) for f in fields(m.millard2012)}
+        table["millard2012"] = {k: (v if isinstance(v, bool) else dict((n, number(x)) for n, x in v)
+                                    if isinstance(v, tuple) else number(v)) for k, v in own.items() if v != ()}
     table["path"] = [_point_table(q) for q in m.path]
     if m.wraps:
         table["wraps"] = [{"surface": w.surface} | ({"range": list(w.range)} if w.range else {}) for w in m.wraps]

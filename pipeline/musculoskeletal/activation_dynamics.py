@@ -3,8 +3,9 @@ frames, and the excitations that produce a history of activations.
 
 A ``thesis`` muscle set follows Eq. 2.1–2.3 (Raasch's form, :mod:`muscles.activation`) with the time
 constants tau_rise and tau_fall [s] (the study's, one pair for every muscle: the thesis's muscle sets give
-none); a ``thelen2003`` set follows OpenSim's first-order model (:mod:`muscles.thelen2003`) with each
-muscle's own activation_time_constant, deactivation_time_constant and minimum_activation.
+none); a ``thelen2003`` or ``millard2012`` set follows OpenSim's first-order model (both muscles use OpenSim's
+MuscleFirstOrderActivationDynamicModel; :mod:`muscles.thelen2003`) with each muscle's own activation_time_constant,
+deactivation_time_constant and minimum_activation.
 
 - :meth:`ActivationDynamics.bounds`: the activations reachable ``dt`` after ``a_prev`` with 0 ≤ u ≤ 1,
   the exact responses to u = 0 and u = 1 (the per-frame bounds of Modified Static Optimization, thesis
@@ -93,14 +94,19 @@ def muscle_set_dynamics(muscle_set: MuscleSet, tau_rise: float | None = None,
                         tau_fall: float | None = None) -> ActivationDynamics:
     """The activation dynamics of ``muscle_set``'s muscles: a ``thesis`` set's Eq. 2.1 with ``tau_rise`` and
     ``tau_fall`` [s] for every muscle (None: :data:`DEFAULT_TAU_RISE`, :data:`DEFAULT_TAU_FALL`); a
-    ``thelen2003`` set's own time constants and floors (the two arguments must then be None)."""
+    ``thelen2003`` or ``millard2012`` set's own time constants and floors (OpenSim's first-order model, the
+    activation model "thelen2003"; the two arguments must then be None)."""
     n = len(muscle_set)
     if muscle_set.model == "thesis":
         rise = DEFAULT_TAU_RISE if tau_rise is None else float(tau_rise)
         fall = DEFAULT_TAU_FALL if tau_fall is None else float(tau_fall)
         return ActivationDynamics("thesis", np.full(n, rise), np.full(n, fall), np.zeros(n))
     if tau_rise is not None or tau_fall is not None:
-        raise ValueError("a thelen2003 muscle set gives each muscle its own activation time constants")
+        raise ValueError(f"a {muscle_set.model} muscle set gives each muscle its own activation time constants")
+    if muscle_set.model == "millard2012":
+        own = [m.millard2012 for m in muscle_set.muscles]
+        return ActivationDynamics("thelen2003", *(np.array([getattr(p, name) for p in own]) for name in (
+            "activation_time_constant", "deactivation_time_constant", "minimum_activation")))
     arrays = muscle_set.thelen2003_arrays()
     return ActivationDynamics("thelen2003", arrays.activation_time_constant, arrays.deactivation_time_constant,
                               arrays.minimum_activation)

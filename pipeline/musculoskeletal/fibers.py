@@ -1,10 +1,11 @@
 """Muscles inside the equations of motion (thesis §3.3–3.5, Eq. 3.35–3.44).
 
 For each frame and muscle, from the path length ``Lp`` and rate ``L̇p``, with the muscle set's model
-(the thesis's, :mod:`muscles.hill`, or OpenSim's Thelen2003Muscle, :mod:`muscles.thelen2003`):
+(the thesis's, :mod:`muscles.hill`, OpenSim's Thelen2003Muscle, :mod:`muscles.thelen2003`, or OpenSim's
+Millard2012EquilibriumMuscle with a rigid tendon, :mod:`muscles.millard2012`):
 
 - fiber length, rate and pennation angle α with a rigid tendon: the thesis's constant pennation,
-  ``L = (Lp − LT)/cos α``, ``L̇ = L̇p/cos α`` (MODEL.md §2); Thelen2003's fixed-width pennation,
+  ``L = (Lp − LT)/cos α``, ``L̇ = L̇p/cos α`` (MODEL.md §2); Thelen2003's and Millard2012's fixed-width pennation,
   ``L = √(h² + (Lp − LT)²)``, ``sin α = h/L``, ``L̇ = L̇p cos α``;
 - the force capacities: ``F̂_CE(L, L̇)`` (thesis Eq. 2.7: F_L·F_V/F0; Thelen: F0·f_L·f_V at full
   activation) and ``F_PE(L)`` (thesis Eq. 2.11; Thelen's exponential), or, non-physiological,
@@ -19,7 +20,10 @@ For each frame and muscle, from the path length ``Lp`` and rate ``L̇p``, with t
 Two semantics (:data:`SEMANTICS`): ``"thesis"`` as above; ``"opensim"``, OpenSim's static
 optimisation (``StaticOptimizationTarget``): no passive force (``F_PE = 0``), each muscle's capacity
 its active fiber force at full activation with a rigid tendon, ``F̂_CE τ = F0 f_L f_V cos α`` along
-the tendon, and with physiology off ``a·F0`` applied along the tendon (τ = 1).
+the tendon, and with physiology off ``a·F0`` applied along the tendon (τ = 1). For Millard2012 muscles OpenSim
+4.6 projects that force with the pennation angle of the *normalised* fiber length, ``τ = cos(asin(L0 sin α0 /
+(L/L0)))`` (:meth:`muscles.millard2012.Millard2012Arrays.opensim_active_force_along_tendon`), and so does this
+semantics.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from muscles.hill import MuscleArrays
+from muscles.millard2012 import Millard2012Arrays
 from muscles.thelen2003 import Thelen2003Arrays
 
 SEMANTICS = ("thesis", "opensim")
@@ -76,30 +81,38 @@ def no_fibers(n_frames: int, n_q: int) -> FiberState:
 
 
 def fiber_state(path_length, path_rate, path_gradient, m: MuscleArrays, physiological: bool = True, *,
-                thelen: Thelen2003Arrays | None = None, semantics: str = "thesis") -> FiberState:
+                thelen: Thelen2003Arrays | None = None, semantics: str = "thesis",
+                millard: Millard2012Arrays | None = None) -> FiberState:
     """Fiber kinematics and force capacities from path kinematics (all frames at once).
 
     ``path_length``, ``path_rate``: (n_frames, n_muscles) [m, m/s]; ``path_gradient``:
     (n_frames, n_muscles, n_q) ∂Lp/∂q; ``m``: :func:`muscles.hill.muscle_arrays` of the set;
     ``thelen``: the set's :meth:`~pipeline.musculoskeletal.muscle_set.MuscleSet.thelen2003_arrays`
-    (None: the thesis's model); ``semantics``: one of :data:`SEMANTICS`.
+    (None: the thesis's model); ``millard``: its
+    :meth:`~pipeline.musculoskeletal.muscle_set.MuscleSet.millard2012_arrays` instead (a Millard2012 set);
+    ``semantics``: one of :data:`SEMANTICS`.
     """
     if semantics not in SEMANTICS:
         raise ValueError(f"semantics {semantics!r} is not one of {SEMANTICS}")
+    if thelen is not None and millard is not None:
+        raise ValueError("a muscle set has one model: give thelen or millard, not both")
     path_length = np.asarray(path_length, dtype=float)
-    if thelen is None:
+    curves = thelen if thelen is not None else millard
+    if curves is None:
         L = m.fiber_length(path_length)
         Ld = m.fiber_velocity(path_rate)
         pennation = np.broadcast_to(m.pennation, L.shape)
     else:
-        L = thelen.fiber_length(path_length)
-        pennation = thelen.pennation_angle(L)
+        L = curves.fiber_length(path_length)
+        pennation = curves.pennation_angle(L)
         Ld = np.asarray(path_rate, dtype=float) * np.cos(pennation)
     transmission = np.cos(pennation)
     if physiological:
-        fhat = m.fhat_ce(L, Ld) if thelen is None else thelen.active_force(L, Ld)
-        fpe = np.zeros_like(L) if semantics == "opensim" else (m.passive_force(L) if thelen is None
-                                                               else thelen.passive_force(L))
+        fhat = m.fhat_ce(L, Ld) if curves is None else curves.active_force(L, Ld)
+        fpe = np.zeros_like(L) if semantics == "opensim" else (m.passive_force(L) if curves is None
+                                                               else curves.passive_force(L))
+        if millard is not None and semantics == "opensim":
+            transmission = np.cos(millard.pennation_angle(L / millard.L0))
     else:
         fhat = np.broadcast_to(m.F0, L.shape).copy()
         fpe = np.zeros_like(L)

@@ -34,7 +34,10 @@ thesis's curves, Eq. 2.9–2.11, rigid tendon, constant pennation; :mod:`muscles
 ``"thelen2003"`` (OpenSim's Thelen2003Muscle: its Gaussian force–length, exponential passive curve,
 Thelen's force–velocity and the fixed-width pennation model; :mod:`muscles.thelen2003`), whose
 muscles give their Thelen parameters in a ``thelen2003`` table under OpenSim's property names
-(OpenSim 4.6's default for each one omitted, here or in ``[defaults] thelen2003``).
+(OpenSim 4.6's default for each one omitted, here or in ``[defaults] thelen2003``), or
+``"millard2012"`` (OpenSim's Millard2012EquilibriumMuscle with a rigid tendon: its quintic Bézier
+curves and the fixed-width pennation model; :mod:`muscles.millard2012`), whose muscles give their
+properties in a ``millard2012`` table (the curves' properties in sub-tables named after the curves).
 
 A path may wrap over surfaces fixed in links (:mod:`pipeline.musculoskeletal.wrapping`; OpenSim's
 WrapCylinder, WrapSphere, WrapEllipsoid and WrapTorus), declared once in the set and named by the muscles that
@@ -76,13 +79,20 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PPoly
 
+from muscles.millard2012 import (
+    CURVE_PROPERTIES,
+    Millard2012Arrays,
+    Millard2012Parameters,
+    millard2012_parameter_arrays,
+)
 from muscles.parameters import FiberType, MuscleParameters, ParameterError
 from muscles.thelen2003 import Thelen2003Arrays, Thelen2003Parameters, thelen2003_arrays
 from pipeline.errors import InputError, check_name, require_file
 from pipeline.musculoskeletal.wrapping import QUADRANT_SIDES
 
-MODELS = ("thesis", "thelen2003")
-"""The muscle models a muscle set may choose (its ``model`` key): the thesis's, OpenSim's Thelen2003Muscle."""
+MODELS = ("thesis", "thelen2003", "millard2012")
+"""The muscle models a muscle set may choose (its ``model`` key): the thesis's, OpenSim's Thelen2003Muscle, OpenSim's
+Millard2012EquilibriumMuscle (rigid tendon)."""
 
 
 @dataclass(frozen=True)
@@ -158,13 +168,14 @@ class PathWrap:
 
 @dataclass(frozen=True)
 class MuscleDefinition:
-    """A muscle: its parameters, its path (origin first) and, in a ``thelen2003`` set, its Thelen2003
-    parameters."""
+    """A muscle: its parameters, its path (origin first) and, in a ``thelen2003`` (``millard2012``) set, its
+    Thelen2003 (Millard2012) parameters."""
 
     parameters: MuscleParameters
     path: tuple[PathPoint, ...]
     thelen2003: Thelen2003Parameters | None = None
     wraps: tuple[PathWrap, ...] = ()
+    millard2012: Millard2012Parameters | None = None
 
     @property
     def name(self) -> str:
@@ -185,11 +196,12 @@ class MuscleSet:
     def __post_init__(self):
         if self.model not in MODELS:
             raise ValueError(f"muscle model {self.model!r} is not one of {MODELS}")
-        thelen = self.model == "thelen2003"
-        wrong = [m.name for m in self.muscles if (m.thelen2003 is not None) != thelen]
-        if wrong:
-            raise ValueError(f"muscles {wrong} {'lack' if thelen else 'have'} Thelen2003 parameters in a "
-                             f"'{self.model}' muscle set")
+        for model, label in (("thelen2003", "Thelen2003"), ("millard2012", "Millard2012")):
+            own = self.model == model
+            wrong = [m.name for m in self.muscles if (getattr(m, model) is not None) != own]
+            if wrong:
+                raise ValueError(f"muscles {wrong} {'lack' if own else 'have'} {label} parameters in a "
+                                 f"'{self.model}' muscle set")
 
     @property
     def names(self) -> list[str]:
@@ -221,6 +233,12 @@ class MuscleSet:
         if self.model != "thelen2003":
             return None
         return thelen2003_arrays(self.parameters, [m.thelen2003 for m in self.muscles])
+
+    def millard2012_arrays(self) -> Millard2012Arrays | None:
+        """The stacked Millard2012 muscles (parameters and curves) of a ``millard2012`` set; None otherwise."""
+        if self.model != "millard2012":
+            return None
+        return millard2012_parameter_arrays(self.parameters, [m.millard2012 for m in self.muscles])
 
 
 # ---------------------------------------------------------------------------
@@ -271,8 +289,9 @@ def _parameter_default(name: str) -> str:
 
 SET_TABLE = KeyTable("top level", "The file's top-level keys.", (
     Key("model", "string", "the muscle model of every muscle of the set: the thesis's (Eq. 2.4–2.11, rigid tendon, "
-        "constant pennation) or OpenSim's Thelen2003Muscle (Gaussian force–length, exponential passive curve, "
-        "fixed-width pennation)", default='`"thesis"`', allowed=" \\| ".join(f'`"{m}"`' for m in MODELS)),
+        "constant pennation), OpenSim's Thelen2003Muscle (Gaussian force–length, exponential passive curve, "
+        "fixed-width pennation) or OpenSim's Millard2012EquilibriumMuscle with a rigid tendon (quintic Bézier "
+        "curves, fixed-width pennation)", default='`"thesis"`', allowed=" \\| ".join(f'`"{m}"`' for m in MODELS)),
     Key("defaults", "table", "keys every `[[muscle]]` takes unless it gives them itself", default="none"),
     Key("muscle", "array of tables", "the muscles, one `[[muscle]]` table each, in the order of the result tables",
         allowed="at least one"),
@@ -307,6 +326,8 @@ MUSCLE_TABLE = KeyTable("`[[muscle]]`", "One muscle: its parameters (`muscles.pa
         "instead of `fatigue`", default="none", allowed="shares summing to 1"),
     Key("thelen2003", "table", "the muscle's Thelen2003Muscle properties (below), in a `thelen2003` set only",
         default="OpenSim 4.6's defaults"),
+    Key("millard2012", "table", "the muscle's Millard2012EquilibriumMuscle properties (below), in a `millard2012` "
+        "set only", default="OpenSim 4.6's defaults"),
     Key("path", "array of tables", "origin, via points and insertion, in order (path points, below)",
         allowed="at least 2 points"),
     Key("wraps", "array of tables", "the surfaces the path wraps over, in the order they apply "
@@ -348,6 +369,30 @@ THELEN2003_TABLE = KeyTable("`thelen2003`", "The properties of OpenSim's Thelen2
                             "with `model = \"thelen2003\"` only: in `[defaults]` and in each `[[muscle]]`.", tuple(
     Key(f.name, "number", _THELEN_KEYS[f.name][0], _THELEN_KEYS[f.name][1], f"{f.default:.6g}", _THELEN_KEYS[f.name][2])
     for f in fields(Thelen2003Parameters)))
+
+_MILLARD_KEYS = {      # meaning, unit, allowed: Millard2012Parameters (muscles.millard2012), OpenSim's names
+    "fiber_damping": ("fiber damping β; below 0.001 OpenSim's undamped model (it decides how OpenSim adjusts the "
+                      "curves; a rigid tendon has no damping force)", "F0", "≥ 0"),
+    "ignore_tendon_compliance": ("OpenSim's flag: false with no damping adjusts the curves for the undamped "
+                                 "elastic model (the tendon here is rigid either way)", "", "true or false"),
+    "maximum_pennation_angle": ("largest pennation angle α_max (fixed-width pennation)", "rad", "[0, π/2)"),
+    "minimum_activation": ("activation floor of the muscle", "", "[0, 1)"),
+    "activation_time_constant": ("activation time constant τ_act", "s", "> 0"),
+    "deactivation_time_constant": ("deactivation time constant τ_deact", "s", "> 0"),
+}
+
+MILLARD2012_TABLE = KeyTable("`millard2012`", "The properties of OpenSim's Millard2012EquilibriumMuscle beyond the "
+                             "five of every muscle, under OpenSim's names "
+                             "(`muscles.millard2012.Millard2012Parameters`), in a set with "
+                             "`model = \"millard2012\"` only: in `[defaults]` and in each "
+                             "`[[muscle]]`; a curve's sub-table updates the defaults' one key by key.", tuple(
+    Key(f.name, "boolean" if f.name == "ignore_tendon_compliance" else "number", _MILLARD_KEYS[f.name][0],
+        _MILLARD_KEYS[f.name][1], str(f.default).lower() if isinstance(f.default, bool) else f"{f.default:.6g}",
+        _MILLARD_KEYS[f.name][2])
+    for f in fields(Millard2012Parameters) if f.name in _MILLARD_KEYS) + tuple(
+    Key(curve, "table", f"properties of the muscle's {curve} (OpenSim's names): " + ", ".join(
+        f"`{n}`" for n in names), default="OpenSim 4.6's defaults")
+    for curve, names in CURVE_PROPERTIES.items()))
 
 POINT_TABLE = KeyTable("path points: `path = [{ … }, …]`",
                        "One point of a path, `{ link = \"…\", xyz = [x, y, z] }`, fixed in a link of the URDF, or "
@@ -416,8 +461,8 @@ WRAP_TABLE = KeyTable("`wraps` (of a muscle)",
         "the path's points"),
 ))
 
-FORMAT = (SET_TABLE, DEFAULTS_TABLE, MUSCLE_TABLE, FIBER_TYPE_TABLE, THELEN2003_TABLE, POINT_TABLE, ACTIVE_TABLE,
-          MOVING_TABLE, SURFACE_TABLE, WRAP_TABLE)
+FORMAT = (SET_TABLE, DEFAULTS_TABLE, MUSCLE_TABLE, FIBER_TYPE_TABLE, THELEN2003_TABLE, MILLARD2012_TABLE, POINT_TABLE,
+          ACTIVE_TABLE, MOVING_TABLE, SURFACE_TABLE, WRAP_TABLE)
 """Every table of the muscle-set format, in the order of the reference."""
 
 _DEFAULT_KEYS = tuple(k for k in MUSCLE_TABLE.names if k != "name")
@@ -636,7 +681,7 @@ def _thelen2003(file, item, model: str, defaults: dict, entry: dict) -> Thelen20
     tables = [t for t in (defaults.get("thelen2003"), entry.get("thelen2003")) if t is not None]
     if model != "thelen2003":
         if tables:
-            raise InputError("gives thelen2003 parameters but the muscle set's model is 'thesis'", file=file,
+            raise InputError(f"gives thelen2003 parameters but the muscle set's model is '{model}'", file=file,
                              item=item, fix='add model = "thelen2003" at the top of the file, or remove them')
         return None
     values = {}
@@ -651,6 +696,44 @@ def _thelen2003(file, item, model: str, defaults: dict, entry: dict) -> Thelen20
         parameters.validate(item)
     except ParameterError as exc:       # "<item>: <field> = <value> <requirement>"
         raise InputError("thelen2003." + str(exc).split(": ", 1)[1], file=file, item=item) from None
+    return parameters
+
+
+def _millard2012(file, item, model: str, defaults: dict, entry: dict) -> Millard2012Parameters | None:
+    """The muscle's Millard2012 parameters: ``[defaults] millard2012`` updated by its own table (a curve's
+    sub-table key by key), OpenSim's defaults for the rest; None in another set (which may not give any)."""
+    tables = [t for t in (defaults.get("millard2012"), entry.get("millard2012")) if t is not None]
+    if model != "millard2012":
+        if tables:
+            raise InputError(f"gives millard2012 parameters but the muscle set's model is '{model}'", file=file,
+                             item=item, fix='add model = "millard2012" at the top of the file, or remove them')
+        return None
+    values, curves = {}, {name: {} for name in CURVE_PROPERTIES}
+    label = f"{item}: millard2012"
+    for table in tables:
+        if not isinstance(table, dict):
+            raise InputError(f"millard2012 must be a table, got {table!r}", file=file, item=item,
+                             fix="write millard2012 = { fiber_damping = 0.1, … }")
+        _known_fields(file, label, table, MILLARD2012_TABLE.names)
+        for key, value in table.items():
+            if key in CURVE_PROPERTIES:
+                if not isinstance(value, dict):
+                    raise InputError(f"{key} must be a table, got {value!r}", file=file, item=label,
+                                     fix=f"write {key} = {{ {CURVE_PROPERTIES[key][0]} = …, … }}")
+                _known_fields(file, f"{label}.{key}", value, CURVE_PROPERTIES[key])
+                curves[key].update({k: _number(file, f"{label}.{key}", k, v) for k, v in value.items()})
+            elif key == "ignore_tendon_compliance":
+                if not isinstance(value, bool):
+                    raise InputError(f"ignore_tendon_compliance must be true or false, got {value!r}", file=file,
+                                     item=label)
+                values[key] = value
+            else:
+                values[key] = _number(file, label, key, value)
+    parameters = Millard2012Parameters(**values, **{k: tuple(sorted(v.items())) for k, v in curves.items()})
+    try:
+        parameters.validate(item)
+    except ParameterError as exc:       # "<item>: <field> = <value> <requirement>"
+        raise InputError("millard2012." + str(exc).split(": ", 1)[1], file=file, item=item) from None
     return parameters
 
 
@@ -701,8 +784,9 @@ def muscle_set_from_dict(data: dict, file: str | Path = "<muscle set>") -> Muscl
                              file=file, item=item, fix="give origin and insertion at least")
         thelen = _thelen2003(file, item, model, defaults, entry)
         wraps = _wraps(file, item, spec["wraps"], {s.name for s in surfaces}, len(path)) if "wraps" in spec else ()
+        millard = _millard2012(file, item, model, defaults, entry)
         muscles.append(MuscleDefinition(params, tuple(_path_point(file, item, j, p) for j, p in enumerate(path)),
-                                        thelen, wraps))
+                                        thelen, wraps, millard))
     return MuscleSet(tuple(muscles), str(file), model, surfaces)
 
 

@@ -328,19 +328,20 @@ def study_muscle_set(study: InverseSettings) -> MuscleSet | None:
 
 def _check_activation_dynamics(study: InverseSettings, muscle_set: MuscleSet | None) -> None:
     """Refuse ``[optimization] activation_dynamics = true`` without muscles, and ``tau_rise`` or ``tau_fall``
-    for a thelen2003 muscle set (its muscles have their own time constants)."""
+    for a thelen2003 or millard2012 muscle set (its muscles have their own time constants)."""
     opt = study.optimization
     if muscle_set is None:
         if opt.activation_dynamics:
             raise study.error("optimization.activation_dynamics", "needs muscles",
                               fix="add muscles = …, or remove activation_dynamics")
         return
-    if muscle_set.model == "thelen2003":
+    if muscle_set.model in ("thelen2003", "millard2012"):
+        model = muscle_set.model
         for name in ("tau_rise", "tau_fall"):
             if getattr(opt, name) is not None:
-                raise study.error(f"optimization.{name}", f"{Path(study.muscles).name} is a thelen2003 muscle set: "
+                raise study.error(f"optimization.{name}", f"{Path(study.muscles).name} is a {model} muscle set: "
                                   "each muscle's activation_time_constant and deactivation_time_constant apply",
-                                  fix=f"remove {name} (or change the muscles' time constants in their thelen2003 "
+                                  fix=f"remove {name} (or change the muscles' time constants in their {model} "
                                       "tables)")
 
 
@@ -523,7 +524,7 @@ def coordinate_forces(run: InverseRun, arms: dict[str, np.ndarray] | None = None
 
 def _time_constants(setup: InverseSetup) -> list[float] | None:
     """[tau_rise, tau_fall] [s] of a thesis muscle set's activation dynamics (one pair for every muscle); None for a
-    thelen2003 set (each muscle's own) or without muscles."""
+    thelen2003 or millard2012 set (each muscle's own) or without muscles."""
     if setup.muscle_set is None or setup.muscle_set.model != "thesis":
         return None
     dynamics = muscle_set_dynamics(setup.muscle_set, setup.options.tau_rise, setup.options.tau_fall)
