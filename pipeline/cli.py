@@ -173,9 +173,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--geometry", nargs="+", type=Path, default=[], metavar="DIR",
                    help="folders holding the model's .vtp bone meshes, if not beside it or in its Geometry/ "
                         "folder (e.g. OpenSim's own Geometry folder)")
-    p.add_argument("--muscle-model", choices=("thesis", "thelen2003"), default=None,
+    p.add_argument("--muscle-model", choices=("thesis", "thelen2003", "millard2012"), default=None,
                    help="the muscle set's model (default: thelen2003, with every Thelen2003Muscle property, "
-                        "when all the muscles are Thelen2003Muscles; else thesis)")
+                        "when all the muscles are Thelen2003Muscles; millard2012, with every "
+                        "Millard2012EquilibriumMuscle property and its curves, when all are those; else thesis)")
     p.add_argument("--overwrite", action="store_true", help="replace the files if they exist and an import wrote them")
     p.set_defaults(handler=_call("pipeline.io.osim.command", "import_command"))
 

@@ -46,8 +46,10 @@ into a :class:`~pipeline.musculoskeletal.muscle_set.MuscleSet`. Conventions:
   wrapping off) for every muscle;
 - muscles keep OpenSim's parameters (OpenSim's defaults for those the model omits): Thelen2003Muscles
   make a ``thelen2003`` muscle set, with every Thelen2003 property and the static-optimisation bounds
-  (min_control, max_control; by default [minimum_activation, 1]) as a_min, a_max; other classes, or
-  ``muscle_model = "thesis"``, the five parameters of every muscle with the thesis's curves.
+  (min_control, max_control; by default [minimum_activation, 1]) as a_min, a_max;
+  Millard2012EquilibriumMuscles a ``millard2012`` set (rigid tendons), with their properties, their curves'
+  and the same bounds (by default [0.01, 1]); other classes, or ``muscle_model = "thesis"``, the five
+  parameters of every muscle with the thesis's curves.
 
 Everything that cannot be represented raises :class:`InputError` naming the component.
 """
@@ -60,6 +62,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.interpolate import PPoly
 
+from muscles.millard2012 import Millard2012Parameters
 from muscles.parameters import MuscleParameters, ParameterError
 from muscles.thelen2003 import Thelen2003Parameters
 from pipeline import progress
@@ -67,6 +70,7 @@ from pipeline.errors import InputError
 from pipeline.io.osim import functions
 from pipeline.io.osim.functions import OsimFunction
 from pipeline.io.osim.model import (
+    MILLARD2012_CLASS,
     MUSCLE_DEFAULTS,
     OSIM_GROUND,
     THELEN2003_CLASS,
@@ -582,35 +586,45 @@ class ImportedMuscle:
     surfaces: tuple[WrapSurface, ...] = ()
 
 
+MUSCLE_MODEL_CLASSES = {"thelen2003": THELEN2003_CLASS, "millard2012": MILLARD2012_CLASS}
+"""The OpenSim class every muscle of a ``thelen2003`` or ``millard2012`` set must be."""
+
+
 def muscle_model_of(model: OsimModel, muscles: list[str], requested: str | None) -> str:
-    """The muscle set's model: ``requested``, else ``thelen2003`` when every imported muscle is a
-    Thelen2003Muscle and ``thesis`` otherwise; ``thelen2003`` for a muscle of another class is an error."""
+    """The muscle set's model: ``requested``, else ``thelen2003`` (``millard2012``) when every imported muscle is
+    a Thelen2003Muscle (Millard2012EquilibriumMuscle) and ``thesis`` otherwise; ``thelen2003`` or
+    ``millard2012`` for a muscle of another class is an error."""
     kinds = {m: model.muscles[m].kind for m in muscles if m in model.muscles}
-    others = [m for m, kind in kinds.items() if kind != THELEN2003_CLASS]
     if requested is None:
-        return "thesis" if others else "thelen2003"
-    if requested == "thelen2003" and others:
-        raise _error(model, f"forceset/{others[0]}", f"is a {kinds[others[0]]}, not a {THELEN2003_CLASS}",
+        found = set(kinds.values())
+        return next((name for name, cls in MUSCLE_MODEL_CLASSES.items() if found == {cls}), "thesis")
+    wanted = MUSCLE_MODEL_CLASSES.get(requested)
+    others = [m for m, kind in kinds.items() if kind != wanted]
+    if wanted is not None and others:
+        raise _error(model, f"forceset/{others[0]}", f"is a {kinds[others[0]]}, not a {wanted}",
                      fix="import it with --muscle-model thesis (the thesis's curves, five parameters)")
     return requested
 
 
 def muscle_parameters(model: OsimModel, m: OsimMuscle, muscle_model: str
-                      ) -> tuple[MuscleParameters, Thelen2003Parameters | None]:
+                      ) -> tuple[MuscleParameters, Thelen2003Parameters | None, Millard2012Parameters | None]:
     """The muscle-set parameters of ``m``: the five of every muscle (Ldot0 = V_max·L0), and for a
-    ``thelen2003`` set its Thelen2003 parameters and its static-optimisation bounds as a_min, a_max."""
+    ``thelen2003`` (``millard2012``) set its Thelen2003 (Millard2012) parameters and its static-optimisation
+    bounds as a_min, a_max."""
     item = f"forceset/{m.name}"
     thelen = m.thelen2003 if muscle_model == "thelen2003" else None
-    bounds = dict(zip(("a_min", "a_max"), m.activation_bounds, strict=True)) if thelen is not None else {}
+    millard = m.millard2012 if muscle_model == "millard2012" else None
+    own = thelen if thelen is not None else millard
+    bounds = dict(zip(("a_min", "a_max"), m.activation_bounds, strict=True)) if own is not None else {}
     try:
-        if thelen is not None:
-            thelen.validate(m.name)
+        if own is not None:
+            own.validate(m.name)
         parameters = MuscleParameters(name=m.name, F0=m.max_isometric_force, L0=m.optimal_fiber_length,
                                       tendon_length=m.tendon_slack_length, pennation=m.pennation_angle_at_optimal,
                                       Ldot0=m.max_contraction_velocity * m.optimal_fiber_length, **bounds)
     except ParameterError as exc:
         raise _error(model, item, str(exc).split(": ", 1)[1], fix="correct the property in the model") from None
-    return parameters, thelen
+    return parameters, thelen, millard
 
 
 def import_muscle(model: OsimModel, name: str, bodies: set[str], limb_coordinates: set[str],
@@ -645,11 +659,12 @@ def import_muscle(model: OsimModel, name: str, bodies: set[str], limb_coordinate
         labels.append(label)
         kept.append(k)
     wraps, surfaces = _wraps(model, m, item, bodies, kept, notes, changes) if not drop_wrap else ((), ())
-    parameters, thelen = muscle_parameters(model, m, muscle_model)
-    defaulted = [p for p in m.omitted if thelen is not None or p in MUSCLE_DEFAULTS]   # those the set uses
+    parameters, thelen, millard = muscle_parameters(model, m, muscle_model)
+    own = thelen is not None or millard is not None
+    defaulted = [p for p in m.omitted if own or p in MUSCLE_DEFAULTS]   # those the set uses
     if defaulted:
         changes.append("omitted in the model, OpenSim's defaults: " + ", ".join(defaulted))
-    return ImportedMuscle(MuscleDefinition(parameters, tuple(path), thelen, wraps),
+    return ImportedMuscle(MuscleDefinition(parameters, tuple(path), thelen, wraps, millard),
                           MuscleSource(m.kind, tuple(labels), tuple(changes)), tuple(notes), surfaces)
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from muscles.millard2012 import Millard2012Parameters
 from muscles.thelen2003 import Thelen2003Parameters
 from pipeline.errors import InputError
 from pipeline.io.osim.functions import OsimFunction
@@ -218,6 +219,15 @@ LT [m], α0 [rad], V_max [L0/s]. A model file may omit any of them."""
 THELEN2003_CLASS = "Thelen2003Muscle"
 """The OpenSim class whose every property the importer carries (:class:`muscles.thelen2003.Thelen2003Parameters`)."""
 
+MILLARD2012_CLASS = "Millard2012EquilibriumMuscle"
+"""The OpenSim class whose properties and curves the importer carries
+(:class:`muscles.millard2012.Millard2012Parameters`: every property but the default fiber length and activation,
+which a rigid-tendon static optimisation does not use)."""
+
+MILLARD2012_MIN_CONTROL = 0.01
+"""The min_control of a Millard2012EquilibriumMuscle whose file omits it: OpenSim sets it to the default
+minimum_activation (0.01) when it constructs the muscle, before it reads the file."""
+
 
 @dataclass(frozen=True)
 class OsimMuscle:
@@ -226,8 +236,10 @@ class OsimMuscle:
     ``kind`` is the OpenSim class (Thelen2003Muscle, Millard2012EquilibriumMuscle, …). A property the
     file omits has OpenSim's default (:data:`MUSCLE_DEFAULTS`; for Thelen2003Muscle, those of
     :class:`~muscles.thelen2003.Thelen2003Parameters`) and is named in ``omitted``. ``thelen2003``: the
-    Thelen2003Muscle properties (None for other classes); ``min_control``, ``max_control``: the control
-    bounds the file gives (None: the class's, for Thelen2003Muscle [minimum_activation, 1]).
+    Thelen2003Muscle properties (None for other classes); ``millard2012``: the Millard2012EquilibriumMuscle
+    properties and curves (None for other classes); ``min_control``, ``max_control``: the control bounds the file
+    gives (None: the class's, for Thelen2003Muscle [minimum_activation, 1], for Millard2012EquilibriumMuscle
+    [0.01, 1]).
     """
 
     name: str
@@ -243,6 +255,7 @@ class OsimMuscle:
     min_control: float | None = None
     max_control: float | None = None
     omitted: tuple[str, ...] = ()
+    millard2012: Millard2012Parameters | None = None
 
     @property
     def bodies(self) -> set[str]:
@@ -252,7 +265,12 @@ class OsimMuscle:
     def activation_bounds(self) -> tuple[float, float]:
         """(lower, upper) bounds of the activation in OpenSim's static optimisation: the control bounds,
         for a Thelen2003Muscle by default [minimum_activation, 1] (and never below minimum_activation,
-        which OpenSim refuses); [0, 1] by default for the other classes."""
+        which OpenSim refuses); for a Millard2012EquilibriumMuscle [0.01, 1] by default, never below its
+        minimum_activation; [0, 1] by default for the other classes."""
+        if self.millard2012 is not None:
+            floor = self.millard2012.minimum_activation
+            given = MILLARD2012_MIN_CONTROL if self.min_control is None else self.min_control
+            return max(floor, given), 1.0 if self.max_control is None else self.max_control
         floor = self.thelen2003.minimum_activation if self.thelen2003 is not None else 0.0
         lower = floor if self.min_control is None else max(floor, self.min_control)   # OpenSim refuses less
         return lower, 1.0 if self.max_control is None else self.max_control

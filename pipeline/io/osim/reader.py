@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from muscles.millard2012 import CURVE_PROPERTIES, Millard2012Parameters
 from muscles.thelen2003 import PARAMETER_NAMES as THELEN2003_PROPERTIES
 from muscles.thelen2003 import Thelen2003Parameters
 from pipeline.errors import InputError, require_file
@@ -49,6 +50,7 @@ from pipeline.io.osim.functions import (
     SimmSpline,
 )
 from pipeline.io.osim.model import (
+    MILLARD2012_CLASS,
     MUSCLE_DEFAULTS,
     OSIM_GROUND,
     OSIM_GROUND_BODY,
@@ -392,6 +394,27 @@ def _control(props: Properties, el: ET.Element, tag: str, item: str) -> float | 
     return None if el.find(tag) is None else props.number(el, tag, item)
 
 
+_MILLARD2012_NUMBERS = ("fiber_damping", "maximum_pennation_angle", "minimum_activation", "activation_time_constant",
+                        "deactivation_time_constant")
+"""The numeric properties of a Millard2012EquilibriumMuscle the importer carries (beyond the five of every muscle)."""
+
+
+def read_millard2012(props: Properties, el: ET.Element, item: str) -> tuple[Millard2012Parameters, list[str]]:
+    """A Millard2012EquilibriumMuscle's properties and its curves' (those the file gives; OpenSim's defaults for the
+    rest, named in the second value)."""
+    default = Millard2012Parameters()
+    values, omitted = _properties(props, el, item, {n: getattr(default, n) for n in _MILLARD2012_NUMBERS})
+    values["ignore_tendon_compliance"] = props.flag(el, "ignore_tendon_compliance")
+    curves = {}
+    for curve, names in CURVE_PROPERTIES.items():
+        curve_el = el.find(curve)
+        given = {} if curve_el is None else {n: props.number(curve_el, n, f"{item}/{curve}") for n in names
+                                             if curve_el.find(n) is not None and (curve_el.findtext(n) or "").strip()}
+        curves[curve] = tuple(sorted(given.items()))
+        omitted += [f"{curve}.{n}" for n in names if n not in given]
+    return Millard2012Parameters(**values, **curves), omitted
+
+
 def read_muscle(props: Properties, el: ET.Element, frames: Frames, coordinates: dict[str, OsimCoordinate],
                 wrap_objects: dict[str, WrapObject]) -> OsimMuscle:
     """A muscle of the ForceSet: its parameters (OpenSim's defaults for the omitted ones) and its GeometryPath."""
@@ -403,6 +426,10 @@ def read_muscle(props: Properties, el: ET.Element, frames: Frames, coordinates: 
         given, more = _properties(props, el, item, {f: getattr(Thelen2003Parameters(), f)
                                                     for f in THELEN2003_PROPERTIES})
         thelen, omitted = Thelen2003Parameters(**given), omitted + more
+    millard = None
+    if el.tag == MILLARD2012_CLASS:
+        millard, more = read_millard2012(props, el, item)
+        omitted += more
     path_el = el.find("GeometryPath")
     points = tuple(read_path_point(props, p, f"{item}/{p.get('name')}", frames, coordinates)
                    for p in path_el.findall("PathPointSet/objects/*"))
@@ -410,7 +437,8 @@ def read_muscle(props: Properties, el: ET.Element, frames: Frames, coordinates: 
         raise props.error(item, f"GeometryPath has {len(points)} points, needs at least 2")
     return OsimMuscle(name, el.tag, **values, points=points, wraps=read_path_wraps(props, path_el, item, wrap_objects),
                       thelen2003=thelen, min_control=_control(props, el, "min_control", item),
-                      max_control=_control(props, el, "max_control", item), omitted=tuple(omitted))
+                      max_control=_control(props, el, "max_control", item), omitted=tuple(omitted),
+                      millard2012=millard)
 
 
 def _is_muscle(el: ET.Element) -> bool:

@@ -36,6 +36,12 @@ THELEN2003_FIELDS = {"a_min": "min_control (default: minimum_activation), the fl
                      "thelen2003": "the Thelen2003Muscle properties, under their OpenSim names"}
 """The fields a ``thelen2003`` set adds, in OpenSim's terms."""
 
+MILLARD2012_FIELDS = {"a_min": "min_control (default 0.01, at least minimum_activation), the floor of static "
+                      "optimisation", "a_max": "max_control (default 1)",
+                      "millard2012": "the Millard2012EquilibriumMuscle properties and its curves' (sub-tables), "
+                      "under their OpenSim names"}
+"""The fields a ``millard2012`` set adds, in OpenSim's terms."""
+
 COMMENT_WIDTH = 110
 """Characters per line of the URDF's comments."""
 
@@ -126,7 +132,8 @@ def muscle_source(limb: Limb) -> dict:
     if model.publications:
         source["publications"] = wrapped(model.publications)
     source["notes"] = list(limb.notes)
-    source["fields"] = FIELDS | (THELEN2003_FIELDS if limb.muscle_set.model == "thelen2003" else {})
+    source["fields"] = FIELDS | {"thelen2003": THELEN2003_FIELDS, "millard2012": MILLARD2012_FIELDS}.get(
+        limb.muscle_set.model, {})
     source["muscles"] = {name: {"opensim_class": s.opensim_class, "path_points": list(s.path_points),
                                 **({"changes": list(s.changes)} if s.changes else {})}
                          for name, s in limb.muscle_sources.items()}
