@@ -44,7 +44,8 @@ MUSCLE_QUANTITIES = {
     "MF": ("-", "fatigued motor units"),
     "RC": ("-", "residual capacity RC = MA + MR = 1 - MF (Eq. 2.12)"),
     "tendon_force": ("N", "tension along the path, force times the transmission (cos(pennation); 1 in OpenSim's "
-                          "semantics without physiology)"),
+                          "semantics without physiology; a millard2012 set in OpenSim's semantics: OpenSim's "
+                          "cos of the pennation at the normalised fiber length)"),
     "path_length": ("m", "musculotendon (path) length Lp"),
     "tendon_length": ("m", "tendon length Lp - L cos(pennation) (rigid tendon: the tendon slack length)"),
     "pennation": ("rad", "pennation angle (thesis: constant; thelen2003: fixed-width, asin(L0 sin(alpha0) / L))"),
