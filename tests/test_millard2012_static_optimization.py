@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pipeline.inspection.limb import load_limb
 from pipeline.io.osim.command import import_files
+from pipeline.musculoskeletal.curves import joint_curves
 from pipeline.musculoskeletal.muscle_set import load_muscle_set
 from pipeline.studies import inverse
 from tests.conftest import GAIT2392, OPENSIM_EXPECTED, ROBOTS
@@ -77,3 +79,11 @@ def test_right_leg_needs_a_reserve_only_where_opensim_fails(solved, physiologica
     run, reference = solved[physiological], opensim_activations(physiological)
     ours = np.array(run.result.status) != "optimal"
     assert not np.any(ours & (reference["solved"] == 1))
+
+
+def test_joint_curves_of_a_millard2012_set_use_its_curves(millard_leg):
+    limb = load_limb(millard_leg.parent)
+    curves = joint_curves(limb.paths, "knee_angle_r", np.linspace(-1.5, 0.0, 7), muscles=["vas_lat_r"])
+    arrays = limb.muscle_set.subset(["vas_lat_r"]).millard2012_arrays()
+    assert curves.fhat_ce == pytest.approx(arrays.active_force(curves.fiber_length, 0.0), rel=1e-14)
+    assert curves.f_pe == pytest.approx(arrays.passive_force(curves.fiber_length), rel=1e-14)

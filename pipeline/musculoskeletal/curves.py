@@ -6,16 +6,16 @@ at each angle θ [rad]:
 
 - the path length ``Lp(θ)`` [m] (:class:`pipeline.musculoskeletal.paths.MusclePaths`);
 - the fiber length ``L(θ)`` [m] with a rigid tendon, in the set's muscle model (thesis:
-  ``L = (Lp − LT)/cos α``; thelen2003: fixed-width pennation, ``L = √(h² + (Lp − LT)²)``), ``L/L0``
+  ``L = (Lp − LT)/cos α``; thelen2003, millard2012: fixed-width pennation, ``L = √(h² + (Lp − LT)²)``), ``L/L0``
   and the pennation angle α [rad] (:func:`pipeline.musculoskeletal.fibers.fiber_state`);
 - the moment arm ``r(θ) = −∂Lp/∂θ`` [m] (OpenSim's sign: positive when the tension turns the
   child positively about the joint axis), the other joint angles held
   (:meth:`~pipeline.musculoskeletal.paths.MusclePaths.moment_arms`);
 - the isometric active force at full activation along the fiber ``F̂_CE(L, 0)`` [N] (thesis Eq. 2.7:
-  F_L(L)·F_V(0)/F0 = F_L(L); thelen2003: F0·f_L(L/L0)), and along the path ``F̂_CE cos α``;
+  F_L(L)·F_V(0)/F0 = F_L(L); thelen2003, millard2012: F0·f_L(L/L0)), and along the path ``F̂_CE cos α``;
 - the torque capacity ``T(θ) = F̂_CE cos α · r`` [N·m]: the moment about ``j`` of the fresh muscle
   (RC = 1) at a = 1 and L̇ = 0, the entry of the frame problem's χ (thesis Eq. 3.36) for the
-  joint's angle; and the passive moment ``F_PE cos α · r`` [N·m] (thesis Eq. 2.11; thelen2003's f_PE).
+  joint's angle; and the passive moment ``F_PE cos α · r`` [N·m] (thesis Eq. 2.11; thelen2003's, millard2012's f_PE).
 
 These are the quantities OpenSim's GUI plots against a coordinate (Length, FiberLength,
 NormalizedFiberLength, MomentArm, ActiveFiberForceAlongTendon × MomentArm). Nothing here reads a
@@ -155,7 +155,7 @@ def joint_curves(paths: MusclePaths, joint: str, angle, pose: dict | None = None
     length = kin.length[:, index]
     # the path's gradient with respect to θ alone is −r: fiber_state's direction is then r cos α
     state = fiber_state(length, np.zeros_like(length), -r[..., None], muscle_arrays(chosen.parameters),
-                        thelen=chosen.thelen2003_arrays())
+                        thelen=chosen.thelen2003_arrays(), millard=chosen.millard2012_arrays())
     params = chosen.parameters
     return JointCurves(joint, angle, pose, tuple(muscles), length, state.length,
                        np.array([p.L0 for p in params]), np.array([p.tendon_length for p in params]),
