@@ -52,6 +52,7 @@ evaluation methods check their argument (finite numbers) unless ``check=False``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -65,7 +66,8 @@ ROOT_EPS = math.sqrt(np.finfo(float).eps)
 """√ε: below this gap two tangent slopes count as parallel, as in OpenSim's corner construction."""
 
 _NEWTON_ITERATIONS = 60
-"""At most this many safeguarded Newton steps on x(u) = x (each halves the bracket at worst; 52 reach ε)."""
+"""At most this many safeguarded Newton steps on x(u) = x (a bisection halves the bracket; 52 reach ε); an entry stops
+once |x(u) − x| <= 4ε·max(|x|), and Newton's steps converge quadratically: 4–6 steps on the default curves."""
 
 
 def _bernstein_to_power() -> np.ndarray:
@@ -173,14 +175,15 @@ class QuinticBezierCurve:
         tol = 4.0 * np.finfo(float).eps * max(abs(lo_x), abs(hi_x), 1.0)
         for _ in range(_NEWTON_ITERATIONS):
             f = _horner(ax, u) - xc
-            if np.all(np.abs(f) <= tol):
+            done = np.abs(f) <= tol
+            if np.all(done):
                 break
             below = f < 0.0
             lo, hi = np.where(below, u, lo), np.where(below, hi, u)
             with np.errstate(divide="ignore", invalid="ignore"):
                 step = u - f / _horner(dax, u)
-            inside = (step > lo) & (step < hi)
-            u = np.where(inside, step, 0.5 * (lo + hi))
+            inside = (step >= lo) & (step <= hi)        # a Newton step within the bracket, else bisection
+            u = np.where(done, u, np.where(inside, step, 0.5 * (lo + hi)))
         return seg, u
 
     def _argument(self, x, check: bool, method: str) -> np.ndarray:
@@ -455,13 +458,18 @@ class Millard2012Arrays:
     minimum_activation: np.ndarray
     curves: tuple[Millard2012Curves, ...]
 
-    def _each(self, curve: str, x) -> np.ndarray:
-        """The muscles' ``curve`` at normalised arguments x ``(..., n_muscles)``, column k by muscle k's curve."""
+    def _each(self, curve: str, x, method: str = "value") -> np.ndarray:
+        """The muscles' ``curve`` (its ``method``) at normalised arguments x ``(..., n_muscles)``, column k by
+        muscle k's curve; the muscles that share one curve object are evaluated together."""
         x = np.asarray(x, dtype=float)
         out = np.empty(np.broadcast_shapes(x.shape, self.F0.shape))
         x = np.broadcast_to(x, out.shape)
+        groups: dict[int, list[int]] = {}
         for k, c in enumerate(self.curves):
-            out[..., k] = getattr(c, curve).value(x[..., k], check=False)
+            groups.setdefault(id(getattr(c, curve)), []).append(k)
+        for columns in groups.values():
+            shared = getattr(getattr(self.curves[columns[0]], curve), method)
+            out[..., columns] = shared(x[..., columns], check=False)
         return out
 
     def minimum_fiber_length(self) -> np.ndarray:
@@ -493,12 +501,7 @@ class Millard2012Arrays:
     def fiber_energy(self, L):
         """Energy stored in the passive fiber [J] at fiber lengths ``L`` [m]: ``F0·L0·∫ f_PE dl̃``
         (OpenSim's fiber potential energy)."""
-        L = np.asarray(L, dtype=float)
-        out = np.empty(np.broadcast_shapes(L.shape, self.F0.shape))
-        x = np.broadcast_to(L / self.L0, out.shape)
-        for k, c in enumerate(self.curves):
-            out[..., k] = c.fiber_force_length.integral(x[..., k], check=False)
-        return self.F0 * self.L0 * out
+        return self.F0 * self.L0 * self._each("fiber_force_length", np.asarray(L, dtype=float) / self.L0, "integral")
 
     def _rigid_tendon_fiber(self, path_length, path_rate):
         """(L [m], α [rad], L̇ [m/s]) of rigid-tendon fibers at path lengths and rates."""
@@ -589,11 +592,9 @@ class Millard2012Parameters:
 
     def curves(self) -> Millard2012Curves:
         """The muscle's four curves, adjusted as OpenSim adjusts them (:func:`millard2012_curves`); raises
-        :class:`ArgumentError` naming the property that is out of bounds."""
-        return millard2012_curves(dict(self.ActiveForceLengthCurve), dict(self.ForceVelocityCurve),
-                                  dict(self.FiberForceLengthCurve), dict(self.TendonForceLengthCurve),
-                                  fiber_damping=self.fiber_damping,
-                                  ignore_tendon_compliance=self.ignore_tendon_compliance)
+        :class:`ArgumentError` naming the property that is out of bounds. Equal parameters give the same
+        (cached) curve objects, which :class:`Millard2012Arrays` evaluates together."""
+        return _cached_curves(self)
 
     def validate(self, muscle: str) -> None:
         """Raise :class:`~muscles.parameters.ParameterError`, naming ``muscle``, for a value outside its range."""
@@ -619,6 +620,14 @@ class Millard2012Parameters:
                      "ForceVelocityCurve", "fiber_force_length_curve": "FiberForceLengthCurve",
                      "tendon_force_length_curve": "TendonForceLengthCurve"}[exc.function.split(".")[-1]]
             raise ParameterError(muscle, f"{curve}.{exc.argument}", exc.value, exc.requirement) from None
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_curves(p: Millard2012Parameters) -> Millard2012Curves:
+    """:meth:`Millard2012Parameters.curves`, built once per distinct parameters."""
+    return millard2012_curves(dict(p.ActiveForceLengthCurve), dict(p.ForceVelocityCurve),
+                              dict(p.FiberForceLengthCurve), dict(p.TendonForceLengthCurve),
+                              fiber_damping=p.fiber_damping, ignore_tendon_compliance=p.ignore_tendon_compliance)
 
 
 def millard2012_parameter_arrays(muscles, parameters) -> Millard2012Arrays:
