@@ -73,3 +73,23 @@ def test_elastic_tendons_refuse_what_they_do_not_model(workspace, edit, item):
     result = workspace.run("run", arm / "forward_elastic.toml", "--out", workspace.root / "out")
     result.refused(2, "forward_elastic.toml", item, "elastic tendons")
     workspace.unchanged()
+
+
+def test_a_millard2012_curve_property_out_of_range_names_the_muscle_the_curve_and_the_property(workspace):
+    limb = workspace.robot("lower_limb")
+    workspace.edit(limb / "muscles.toml", "[source]", 'model = "millard2012"\n\n[source]')
+    workspace.edit(limb / "muscles.toml", 'name = "bifemlh_r"',
+                   'name = "bifemlh_r"\nmillard2012 = { ForceVelocityCurve = { isometric_slope = 0.5 } }')
+    result = workspace.run("run", limb / "walk.toml", "--out", workspace.root / "out")
+    result.refused(2, "muscles.toml", "muscle 'bifemlh_r'", "millard2012.ForceVelocityCurve.isometric_slope = 0.5",
+                   "must be > 1")
+    workspace.unchanged()
+
+
+def test_elastic_tendons_refuse_a_millard2012_muscle_set(workspace):
+    limb = workspace.robot("lower_limb")
+    workspace.edit(limb / "muscles.toml", "[source]", 'model = "millard2012"\n\n[source]')
+    workspace.edit(limb / "walk.toml", 'muscles = "muscles.toml"', 'muscles = "muscles.toml"\ntendon = "elastic"')
+    result = workspace.run("run", limb / "walk.toml", "--out", workspace.root / "out")
+    result.refused(2, "walk.toml", "tendon", "model is 'millard2012'", 'model = "thelen2003"')
+    workspace.unchanged()
