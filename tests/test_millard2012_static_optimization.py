@@ -14,17 +14,10 @@ from pipeline.io.osim.command import import_files
 from pipeline.musculoskeletal.curves import joint_curves
 from pipeline.musculoskeletal.muscle_set import load_muscle_set
 from pipeline.studies import inverse
-from tests.conftest import GAIT2392, OPENSIM_EXPECTED, ROBOTS
+from tests.conftest import GAIT2392, OPENSIM_EXPECTED
 from tests.data.opensim.millard2012_model import millard2012_model
 from tests.study_variants import study_variant
-
-LEG = ROBOTS / "lower_limb"
-STUDY = {True: "walk.toml", False: "walk_nonphysiological.toml"}
-PHYSIOLOGY = [pytest.param(True, id="physiology_on"), pytest.param(False, id="physiology_off")]
-LEG_MUSCLES = ["bifemlh_r", "bifemsh_r", "semimem_r", "semiten_r", "rect_fem_r", "vas_med_r", "vas_int_r",
-               "vas_lat_r", "med_gas_r", "lat_gas_r", "soleus_r", "tib_ant_r"]
-RMS_AIM = 0.02
-"""The aim, as for Thelen2003 sets: every muscle's activation within 0.02 RMS of OpenSim's."""
+from tests.test_opensim_static_optimization import LEG, LEG_MUSCLES, PHYSIOLOGY, RMS_AIM, STUDY  # the same aim
 
 
 def opensim_activations(physiological: bool) -> np.ndarray:
