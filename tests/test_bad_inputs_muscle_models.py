@@ -93,3 +93,12 @@ def test_elastic_tendons_refuse_a_millard2012_muscle_set(workspace):
     result = workspace.run("run", limb / "walk.toml", "--out", workspace.root / "out")
     result.refused(2, "walk.toml", "tendon", "model is 'millard2012'", 'model = "thelen2003"')
     workspace.unchanged()
+
+
+def test_importing_thelen_muscles_as_millard2012_is_refused_naming_their_own_model(workspace):
+    arm = workspace.robot("arm26")
+    result = workspace.run("import-osim", arm / "arm26.osim", "--bodies", "base", "r_humerus", "r_ulna_radius_hand",
+                           "--muscles", "TRIlong", "--muscle-model", "millard2012", "--out", workspace.root / "arm")
+    result.refused(2, "arm26.osim", "forceset/TRIlong", "is a Thelen2003Muscle, not a Millard2012EquilibriumMuscle",
+                   "--muscle-model thelen2003 (its own model)")
+    workspace.unchanged()

@@ -601,8 +601,10 @@ def muscle_model_of(model: OsimModel, muscles: list[str], requested: str | None)
     wanted = MUSCLE_MODEL_CLASSES.get(requested)
     others = [m for m, kind in kinds.items() if kind != wanted]
     if wanted is not None and others:
-        raise _error(model, f"forceset/{others[0]}", f"is a {kinds[others[0]]}, not a {wanted}",
-                     fix="import it with --muscle-model thesis (the thesis's curves, five parameters)")
+        own = next((name for name, cls in MUSCLE_MODEL_CLASSES.items() if cls == kinds[others[0]]), None)
+        fix = ("import it with --muscle-model thesis (the thesis's curves, five parameters)" if own is None else
+               f"import it with --muscle-model {own} (its own model), or thesis (the thesis's curves)")
+        raise _error(model, f"forceset/{others[0]}", f"is a {kinds[others[0]]}, not a {wanted}", fix=fix)
     return requested
 
 
