@@ -191,7 +191,7 @@ def test_an_inverse_study_with_activation_dynamics_writes_bounded_activations_an
     assert summary["activation_dynamics"] is True and summary["infeasible_frames"] == 0
 
 
-ARM26_CURL = """analysis = "inverse"
+ARM26_ELBOW_AT_90 = """analysis = "inverse"
 urdf = "arm26.urdf"
 muscles = "muscles.toml"
 [time]
@@ -203,7 +203,10 @@ angle_deg = 0.0
 [drivers.r_elbow_flex]
 angle_deg = 90.0
 bounded = true
-[[load]]
+"""
+"""An arm26 inverse study of 0.1 s holding the shoulder at 0° and the elbow at 90° (the tables below complete it)."""
+
+ARM26_CURL = ARM26_ELBOW_AT_90 + """[[load]]
 link = "r_ulna_radius_hand"
 xyz = [0.0, -0.25, 0.0]
 force = [0.0, -40.0, 0.0]

@@ -12,24 +12,13 @@ import pytest
 
 from pipeline.musculoskeletal.muscle_set import load_muscle_set
 from tests.conftest import ROBOTS
+from tests.test_activation_dynamics import ARM26_ELBOW_AT_90
 from tests.test_bad_inputs_studies import HOLD, Case, hold, run
 
 pytestmark = pytest.mark.catalogue
 
 ARM26_STUDY = "robots/arm26/hold.toml"
-ARM26_HOLD = """analysis = "inverse"
-urdf = "arm26.urdf"
-muscles = "muscles.toml"
-[time]
-start = 0.0
-end = 0.1
-step = 0.01
-[drivers.r_shoulder_elev]
-angle_deg = 0.0
-[drivers.r_elbow_flex]
-angle_deg = 90.0
-bounded = true
-[optimization]
+ARM26_HOLD = ARM26_ELBOW_AT_90 + """[optimization]
 activation_dynamics = true
 """
 
