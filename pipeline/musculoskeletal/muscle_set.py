@@ -675,45 +675,53 @@ def _model(file, data: dict) -> str:
     return model
 
 
-def _thelen2003(file, item, model: str, defaults: dict, entry: dict) -> Thelen2003Parameters | None:
-    """The muscle's Thelen2003 parameters: ``[defaults] thelen2003`` updated by its own table, OpenSim's
-    defaults for the rest; None in a ``thesis`` set (which may not give any)."""
-    tables = [t for t in (defaults.get("thelen2003"), entry.get("thelen2003")) if t is not None]
-    if model != "thelen2003":
+def _model_tables(file, item, model: str, name: str, defaults: dict, entry: dict, example: str) -> list[dict] | None:
+    """The ``name`` tables of a muscle (``[defaults]``'s, then its own), each checked to be a table; None in a set
+    whose model is not ``name`` (which may not give any)."""
+    tables = [t for t in (defaults.get(name), entry.get(name)) if t is not None]
+    if model != name:
         if tables:
-            raise InputError(f"gives thelen2003 parameters but the muscle set's model is '{model}'", file=file,
-                             item=item, fix='add model = "thelen2003" at the top of the file, or remove them')
+            raise InputError(f"gives {name} parameters but the muscle set's model is '{model}'", file=file,
+                             item=item, fix=f'add model = "{name}" at the top of the file, or remove them')
         return None
-    values = {}
     for table in tables:
         if not isinstance(table, dict):
-            raise InputError(f"thelen2003 must be a table, got {table!r}", file=file, item=item,
-                             fix="write thelen2003 = { KshapeActive = 0.45, … }")
-        _known_fields(file, f"{item}: thelen2003", table, THELEN2003_TABLE.names)
-        values.update({k: _number(file, f"{item}: thelen2003", k, v) for k, v in table.items()})
-    parameters = Thelen2003Parameters(**values)
+            raise InputError(f"{name} must be a table, got {table!r}", file=file, item=item,
+                             fix=f"write {name} = {{ {example} = …, … }}")
+    return tables
+
+
+def _validated(parameters, name: str, file, item):
+    """``parameters`` (a muscle model's dataclass) after its own ``validate``, a failure as one InputError line."""
     try:
         parameters.validate(item)
     except ParameterError as exc:       # "<item>: <field> = <value> <requirement>"
-        raise InputError("thelen2003." + str(exc).split(": ", 1)[1], file=file, item=item) from None
+        raise InputError(f"{name}." + str(exc).split(": ", 1)[1], file=file, item=item) from None
     return parameters
+
+
+def _thelen2003(file, item, model: str, defaults: dict, entry: dict) -> Thelen2003Parameters | None:
+    """The muscle's Thelen2003 parameters: ``[defaults] thelen2003`` updated by its own table, OpenSim's
+    defaults for the rest; None in a ``thesis`` set (which may not give any)."""
+    tables = _model_tables(file, item, model, "thelen2003", defaults, entry, "KshapeActive")
+    if tables is None:
+        return None
+    values = {}
+    for table in tables:
+        _known_fields(file, f"{item}: thelen2003", table, THELEN2003_TABLE.names)
+        values.update({k: _number(file, f"{item}: thelen2003", k, v) for k, v in table.items()})
+    return _validated(Thelen2003Parameters(**values), "thelen2003", file, item)
 
 
 def _millard2012(file, item, model: str, defaults: dict, entry: dict) -> Millard2012Parameters | None:
     """The muscle's Millard2012 parameters: ``[defaults] millard2012`` updated by its own table (a curve's
     sub-table key by key), OpenSim's defaults for the rest; None in another set (which may not give any)."""
-    tables = [t for t in (defaults.get("millard2012"), entry.get("millard2012")) if t is not None]
-    if model != "millard2012":
-        if tables:
-            raise InputError(f"gives millard2012 parameters but the muscle set's model is '{model}'", file=file,
-                             item=item, fix='add model = "millard2012" at the top of the file, or remove them')
+    tables = _model_tables(file, item, model, "millard2012", defaults, entry, "fiber_damping")
+    if tables is None:
         return None
     values, curves = {}, {name: {} for name in CURVE_PROPERTIES}
     label = f"{item}: millard2012"
     for table in tables:
-        if not isinstance(table, dict):
-            raise InputError(f"millard2012 must be a table, got {table!r}", file=file, item=item,
-                             fix="write millard2012 = { fiber_damping = 0.1, … }")
         _known_fields(file, label, table, MILLARD2012_TABLE.names)
         for key, value in table.items():
             if key in CURVE_PROPERTIES:
@@ -730,11 +738,7 @@ def _millard2012(file, item, model: str, defaults: dict, entry: dict) -> Millard
             else:
                 values[key] = _number(file, label, key, value)
     parameters = Millard2012Parameters(**values, **{k: tuple(sorted(v.items())) for k, v in curves.items()})
-    try:
-        parameters.validate(item)
-    except ParameterError as exc:       # "<item>: <field> = <value> <requirement>"
-        raise InputError("millard2012." + str(exc).split(": ", 1)[1], file=file, item=item) from None
-    return parameters
+    return _validated(parameters, "millard2012", file, item)
 
 
 def muscle_set_from_dict(data: dict, file: str | Path = "<muscle set>") -> MuscleSet:
